@@ -1008,7 +1008,7 @@ static bool selected(const struct config *cfg, const char *name)
 
 int main(int argc, char **argv)
 {
-    struct config cfg = {.reps = 3, .capture_mrays = 8, .wait_idle = 120, .quiet = 0.1, .out = "bench/results.json"};
+    struct config cfg = {.reps = 5, .capture_mrays = 8, .wait_idle = 120, .quiet = 0.1, .out = "bench/results.json"};
     static char isa[64];
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
