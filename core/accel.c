@@ -648,6 +648,50 @@ bool drt_accel_occluded(const struct drt_accel *a, const struct drt_ray *r)
     return ray.tfar == -INFINITY;
 }
 
+/* Up to 16 coherent rays as one Embree packet (rtcIntersect16).  Lanes at n
+ * and beyond, and rays Embree could not trace, are inactive. */
+unsigned drt_accel_intersect16(const struct drt_accel *a, const struct drt_ray *r, int n, struct drt_isect *h)
+{
+    struct RTCRayHit16 rh;
+    int valid[16];
+    for (int i = 0; i < 16; i++) {
+        valid[i] = i < n && traceable(&r[i]) ? -1 : 0;
+        const struct drt_ray *q = &r[valid[i] ? i : 0];
+        rh.ray.org_x[i] = q->o.x;
+        rh.ray.org_y[i] = q->o.y;
+        rh.ray.org_z[i] = q->o.z;
+        rh.ray.dir_x[i] = q->d.x;
+        rh.ray.dir_y[i] = q->d.y;
+        rh.ray.dir_z[i] = q->d.z;
+        rh.ray.tnear[i] = valid[i] ? q->tmin : 0;
+        rh.ray.tfar[i] = valid[i] ? q->tmax : -INFINITY;
+        rh.ray.time[i] = valid[i] ? embree_time(a, q->time) : 0;
+        rh.ray.mask[i] = 0xFFFFFFFFu;
+        rh.ray.id[i] = (unsigned)i;
+        rh.ray.flags[i] = 0;
+        rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+    }
+    struct RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    rtcIntersect16(valid, a->levels[0].scene, &ctx, &rh);
+    unsigned mask = 0;
+    for (int i = 0; i < n; i++) {
+        if (!valid[i] || rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID)
+            continue;
+        mask |= 1u << i;
+        h[i].t = rh.ray.tfar[i];
+        h[i].u = rh.hit.u[i];
+        h[i].v = rh.hit.v[i];
+        h[i].ng = drt_v3(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]);
+        h[i].geom = rh.hit.geomID[i];
+        h[i].prim = rh.hit.primID[i];
+        h[i].inst = rh.hit.instID[0][i];
+    }
+    return mask;
+}
+
 /* Apply the 3x4 column-major matrix m (world_from_space) to a point or vector. */
 static drt_vec3 m34_point(const float m[12], drt_vec3 p)
 {

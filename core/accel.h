@@ -59,6 +59,11 @@ void drt_accel_destroy(struct drt_accel *a); /* accepts NULL */
 
 /* Nearest hit with t in (tmin, tmax); false on a miss.  Thread-safe. */
 bool drt_accel_intersect(const struct drt_accel *a, const struct drt_ray *r, struct drt_isect *h);
+/* Nearest hits of n <= 16 coherent rays (camera rays of a pixel block) as
+ * one packet: bit i of the result is set, and h[i] filled, when ray i hits.
+ * The hits of n calls of drt_accel_intersect (up to rounding in the last
+ * bits of t and u, v on quadrics: Embree's packet kernels), faster.  Thread-safe. */
+unsigned drt_accel_intersect16(const struct drt_accel *a, const struct drt_ray *r, int n, struct drt_isect *h);
 /* Any hit with t in (tmin, tmax). Thread-safe. */
 bool drt_accel_occluded(const struct drt_accel *a, const struct drt_ray *r);
 /* The surface at a hit of ray r. */

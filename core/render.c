@@ -257,14 +257,14 @@ static drt_rgb direct(const struct ctx *c, struct tls *t, const struct drt_surfa
     return L;
 }
 
-static drt_rgb trace(const struct ctx *c, struct tls *t, struct drt_ray *ray, enum drt_ray_kind kind, int depth,
-                     uint32_t node, struct drt_sample_key key, drt_rgb beta, const struct origin *org)
+/* Radiance along a ray already traced: h is its nearest hit, NULL on a miss. */
+static drt_rgb shade(const struct ctx *c, struct tls *t, const struct drt_ray *ray, const struct drt_isect *h,
+                     int depth, uint32_t node, struct drt_sample_key key, drt_rgb beta, const struct origin *org)
 {
-    struct drt_isect h;
-    if (!cast(c, t, ray, kind, &h))
+    if (!h)
         return escaped(c, ray, org);
     struct drt_surface s;
-    drt_accel_surface(c->accel, ray, &h, &s);
+    drt_accel_surface(c->accel, ray, h, &s);
     const struct drt_shape *sh = &c->scene->shapes[s.shape];
     drt_vec3 wo = drt_neg(drt_normalize(ray->d));
     drt_rgb L = drt_rgb_all(0);
@@ -345,8 +345,16 @@ static drt_rgb trace(const struct ctx *c, struct tls *t, struct drt_ray *ray, en
     return L;
 }
 
-/* One camera sample of pixel (px, py): radiance and filter weight. */
-static drt_rgb camera_sample(const struct ctx *c, struct tls *t, int px, int py, int index, float *weight)
+static drt_rgb trace(const struct ctx *c, struct tls *t, struct drt_ray *ray, enum drt_ray_kind kind, int depth,
+                     uint32_t node, struct drt_sample_key key, drt_rgb beta, const struct origin *org)
+{
+    struct drt_isect h;
+    bool hit = cast(c, t, ray, kind, &h);
+    return shade(c, t, ray, hit ? &h : NULL, depth, node, key, beta, org);
+}
+
+/* The camera ray of sample `index` of pixel (px, py), and its filter weight. */
+static void camera_ray(const struct ctx *c, int px, int py, int index, struct drt_ray *r, float *weight)
 {
     struct drt_sample_key key = {(uint32_t)px, (uint32_t)py, (uint32_t)index, 0};
     struct drt_camera_sample cs = {drt_v2((float)px + 0.5f, (float)py + 0.5f), drt_v2(0, 0), c->camera.shutter_open, 1};
@@ -355,63 +363,111 @@ static drt_rgb camera_sample(const struct ctx *c, struct tls *t, int px, int py,
         draw(c, key, c->cam[i], 0, u);
         drt_effects[c->cam[i]]->camera(c->state[c->cam[i]], u, &cs);
     }
-    struct drt_ray r;
-    drt_camera_ray(&c->camera, &cs, &r);
-    struct origin o = {true, false, false, 0, r.o};
+    drt_camera_ray(&c->camera, &cs, r);
     *weight = cs.weight;
-    return trace(c, t, &r, DRT_RAY_CAMERA, 0, 0, key, drt_rgb_all(1), &o);
+}
+
+/* The camera rays of one sample index over a pixel block, traced as one
+ * packet (or one by one with opts.single_rays): bit k of the result says ray
+ * k hit, h[k] where. */
+static unsigned cast_camera(const struct ctx *c, struct tls *t, const struct drt_ray *r, int n, struct drt_isect *h)
+{
+    t->rays[DRT_RAY_CAMERA] += (uint64_t)n;
+    if (t->log)
+        for (int k = 0; k < n; k++)
+            record(t, &r[k], DRT_RAY_CAMERA, c->opts->single_rays ? 0 : k ? 3 : 2);
+    if (!c->opts->single_rays)
+        return drt_accel_intersect16(c->accel, r, n, h);
+    unsigned mask = 0;
+    for (int k = 0; k < n; k++)
+        mask |= (unsigned)drt_accel_intersect(c->accel, &r[k], &h[k]) << k;
+    return mask;
+}
+
+/* A pixel's running sums: weighted radiance and weights for the estimate,
+ * and Welford's running mean and M2 of the sample radiance per channel. */
+struct pixel_acc {
+    double sum[3], wsum, mean[3], m2[3];
+    int n;
+};
+
+static void pixel_add(struct pixel_acc *a, struct tls *t, drt_rgb L, float w)
+{
+    if (!drt_rgb_is_finite(L) || !isfinite(w)) {
+        t->bad++;
+        return;
+    }
+    double v[3] = {L.r, L.g, L.b};
+    a->n++;
+    a->wsum += w;
+    for (int ch = 0; ch < 3; ch++) {
+        a->sum[ch] += (double)w * v[ch];
+        double dlt = v[ch] - a->mean[ch];
+        a->mean[ch] += dlt / a->n;
+        a->m2[ch] += dlt * (v[ch] - a->mean[ch]);
+    }
+}
+
+static void pixel_store(const struct ctx *c, const struct pixel_acc *a, int x, int y)
+{
+    struct drt_image *img = c->img;
+    size_t pi = (size_t)y * (size_t)c->w + (size_t)x;
+    if (img->sum) {
+        double *acc = &img->sum[pi * 4];
+        acc[0] = a->sum[0];
+        acc[1] = a->sum[1];
+        acc[2] = a->sum[2];
+        acc[3] = a->wsum;
+    }
+    /* pbrt's film scales radiance by its imaging ratio (exposure x ISO/100). */
+    double k = c->scene->film.imaging_ratio > 0 ? c->scene->film.imaging_ratio : 1;
+    float *p = &img->px[pi * (size_t)img->nch];
+    for (int ch = 0; ch < 3; ch++)
+        p[ch] = a->wsum != 0 ? (float)(k * a->sum[ch] / a->wsum) : 0.0f;
+    if (img->nch > 3) {
+        for (int ch = 0; ch < 3; ch++) {
+            double var = a->n > 1 ? k * k * a->m2[ch] / (a->n - 1) : 0;
+            p[3 + ch] = (float)var;
+            p[6 + ch] = a->n > 0 ? (float)sqrt(var / a->n) : 0.0f;
+        }
+    }
+}
+
+/* The pixels (x0..x0+bw) x (y0..y0+bh) of the crop window, bw, bh <= 4:
+ * sample by sample, the camera rays of all the block's pixels go to Embree
+ * as one packet, then each is shaded alone.  Each pixel still sums its own
+ * samples in sample order. */
+static void render_block(struct ctx *c, struct tls *t, int x0, int y0, int bw, int bh)
+{
+    int s0 = c->opts->sample_begin, s1 = c->opts->sample_end > 0 ? c->opts->sample_end : c->spp;
+    int n = bw * bh;
+    struct pixel_acc acc[16];
+    memset(acc, 0, sizeof acc);
+    for (int i = s0; i < s1; i++) {
+        struct drt_ray r[16];
+        struct drt_isect h[16];
+        float w[16];
+        for (int k = 0; k < n; k++)
+            camera_ray(c, c->x0 + x0 + k % bw, c->y0 + y0 + k / bw, i, &r[k], &w[k]);
+        unsigned hits = cast_camera(c, t, r, n, h);
+        for (int k = 0; k < n; k++) {
+            struct drt_sample_key key = {(uint32_t)(c->x0 + x0 + k % bw), (uint32_t)(c->y0 + y0 + k / bw),
+                                         (uint32_t)i, 0};
+            struct origin o = {true, false, false, 0, r[k].o};
+            drt_rgb L = shade(c, t, &r[k], hits >> k & 1 ? &h[k] : NULL, 0, 0, key, drt_rgb_all(1), &o);
+            pixel_add(&acc[k], t, L, w[k]);
+        }
+    }
+    for (int k = 0; k < n; k++)
+        pixel_store(c, &acc[k], x0 + k % bw, y0 + k / bw);
 }
 
 static void render_tile(struct ctx *c, struct tls *t, int tile)
 {
     int tx = tile % c->tiles_x, ty = tile / c->tiles_x;
-    int s0 = c->opts->sample_begin, s1 = c->opts->sample_end > 0 ? c->opts->sample_end : c->spp;
-    struct drt_image *img = c->img;
-    for (int y = ty * TILE; y < (ty + 1) * TILE && y < c->h; y++)
-        for (int x = tx * TILE; x < (tx + 1) * TILE && x < c->w; x++) {
-            int px = c->x0 + x, py = c->y0 + y;
-            double sum[3] = {0, 0, 0}, wsum = 0;
-            /* Welford's running mean and M2 of the sample radiance, per channel. */
-            double mean[3] = {0, 0, 0}, m2[3] = {0, 0, 0};
-            int n = 0;
-            for (int i = s0; i < s1; i++) {
-                float w;
-                drt_rgb L = camera_sample(c, t, px, py, i, &w);
-                if (!drt_rgb_is_finite(L) || !isfinite(w)) {
-                    t->bad++;
-                    continue;
-                }
-                sum[0] += (double)w * L.r;
-                sum[1] += (double)w * L.g;
-                sum[2] += (double)w * L.b;
-                wsum += w;
-                n++;
-                double v[3] = {L.r, L.g, L.b};
-                for (int ch = 0; ch < 3; ch++) {
-                    double dlt = v[ch] - mean[ch];
-                    mean[ch] += dlt / n;
-                    m2[ch] += dlt * (v[ch] - mean[ch]);
-                }
-            }
-            size_t pi = (size_t)y * (size_t)c->w + (size_t)x;
-            double *acc = &img->sum[pi * 4];
-            acc[0] = sum[0];
-            acc[1] = sum[1];
-            acc[2] = sum[2];
-            acc[3] = wsum;
-            /* pbrt's film scales radiance by its imaging ratio (exposure x ISO/100). */
-            double k = c->scene->film.imaging_ratio > 0 ? c->scene->film.imaging_ratio : 1;
-            float *p = &img->px[pi * (size_t)img->nch];
-            for (int ch = 0; ch < 3; ch++)
-                p[ch] = wsum != 0 ? (float)(k * sum[ch] / wsum) : 0.0f;
-            if (img->nch > 3) {
-                for (int ch = 0; ch < 3; ch++) {
-                    double var = n > 1 ? k * k * m2[ch] / (n - 1) : 0;
-                    p[3 + ch] = (float)var;
-                    p[6 + ch] = n > 0 ? (float)sqrt(var / n) : 0.0f;
-                }
-            }
-        }
+    for (int y = ty * TILE; y < (ty + 1) * TILE && y < c->h; y += 4)
+        for (int x = tx * TILE; x < (tx + 1) * TILE && x < c->w; x += 4)
+            render_block(c, t, x, y, c->w - x < 4 ? c->w - x : 4, c->h - y < 4 ? c->h - y : 4);
 }
 
 static void progress(struct ctx *c, int done, uint64_t rays)
@@ -792,7 +848,19 @@ static void *replay_work(void *arg)
         const struct drt_ray_record *q = &rp->log->rec[i];
         struct drt_ray r = {drt_v3(q->o[0], q->o[1], q->o[2]), drt_v3(q->d[0], q->d[1], q->d[2]), q->tmin, q->tmax,
                             q->time};
-        if (q->op) {
+        if (q->op == 2) {
+            /* A camera packet: this record and the op-3 records after it. */
+            struct drt_ray pk[16];
+            struct drt_isect h[16];
+            int n = 0;
+            do {
+                q = &rp->log->rec[i + (size_t)n];
+                pk[n++] = (struct drt_ray){drt_v3(q->o[0], q->o[1], q->o[2]), drt_v3(q->d[0], q->d[1], q->d[2]),
+                                           q->tmin, q->tmax, q->time};
+            } while (n < 16 && i + (size_t)n < rp->log->n && rp->log->rec[i + (size_t)n].op == 3);
+            i += (size_t)n - 1;
+            hits += (uint64_t)__builtin_popcount(drt_accel_intersect16(rp->accel, pk, n, h));
+        } else if (q->op == 1) {
             hits += drt_accel_occluded(rp->accel, &r);
         } else {
             struct drt_isect h;

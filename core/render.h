@@ -24,7 +24,8 @@
 enum drt_ray_kind { DRT_RAY_CAMERA, DRT_RAY_SHADOW, DRT_RAY_REFLECT, DRT_RAY_REFRACT, DRT_RAY_SCATTER, DRT_RAY_KINDS };
 
 /* One traced ray, for benchmarks that replay a render's rays through Embree
- * alone (make bench).  op 0: nearest hit, 1: occlusion. */
+ * alone (make bench).  op 0: nearest hit, 1: occlusion, 2: the first ray
+ * of a nearest-hit packet (drt_accel_intersect16), 3: the next rays of it. */
 struct drt_ray_record {
     float o[3], d[3], tmin, tmax, time;
     uint8_t kind, op;
@@ -67,6 +68,9 @@ struct drt_render_opts {
     /* When not NULL: an array of `threads` logs; worker i appends every ray
      * it traces to capture[i] (benchmarks only: it allocates). */
     struct drt_ray_log *capture;
+    /* Trace camera rays one by one instead of in 4x4-pixel packets (the
+     * same image; for benchmarks and tests). */
+    bool single_rays;
 };
 
 struct drt_render_stats {

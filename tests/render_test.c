@@ -390,6 +390,64 @@ Test(render, bit_identical_for_any_thread_count)
     drt_scene_destroy(s);
 }
 
+/* Camera rays go to Embree in 4x4-pixel packets; traced one by one they
+ * must give the same image: bit for bit on triangles (the same arithmetic
+ * per lane), and to float rounding with Embree's packet sphere kernels
+ * (the busy scene: rough metal, glass and a moving sphere; measured RMSE
+ * ~1e-8 of a mean ~0.1, tolerance 1e-5 of the mean).  The triangle scene
+ * is 37x23 pixels, so its last column and row of blocks are partial
+ * packets. */
+Test(render, camera_packets_match_single_rays)
+{
+    static const char *tris =
+        "LookAt 0 1 -4  0 0.8 0  0 1 0\n"
+        "Camera \"perspective\" \"float fov\" [45]\n"
+        "Film \"rgb\" \"integer xresolution\" [37] \"integer yresolution\" [23]\n"
+        "WorldBegin\n"
+        "AttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [6 6 6]\n"
+        "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-0.5 2.9 -0.5  0.5 2.9 -0.5  0.5 2.9 0.5  -0.5 2.9 0.5]\n"
+        "AttributeEnd\n"
+        "Material \"diffuse\" \"rgb reflectance\" [0.6 0.6 0.6]\n"
+        "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-3 0 -3  -3 0 3  3 0 3  3 0 -3]\n"
+        "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-3 0 3  -3 3 3  3 3 3  3 0 3]\n"
+        "Shape \"trianglemesh\" \"integer indices\" [0 1 2] \"point3 P\" [-1 0.2 0  1 0.4 0.5  0 1.5 0.2]\n";
+    const char *texts[2] = {tris, k_busy_scene};
+    for (int sc = 0; sc < 2; sc++) {
+        struct drt_scene *s = load(texts[sc]);
+        struct drt_image img[2];
+        struct drt_render_stats st[2];
+        for (int k = 0; k < 2; k++) {
+            struct drt_render_opts o;
+            drt_render_opts_default(&o);
+            o.effects = all_effects();
+            o.spp = 4;
+            o.seed = 3;
+            o.single_rays = k == 1;
+            render_opts(s, &o, &img[k], &st[k]);
+        }
+        size_t n = (size_t)img[0].w * img[0].h * 3;
+        cr_assert_eq(st[0].rays[DRT_RAY_CAMERA], (uint64_t)n / 3 * 4, "one camera ray per pixel sample");
+        cr_assert_eq(st[1].rays[DRT_RAY_CAMERA], st[0].rays[DRT_RAY_CAMERA]);
+        double se = 0, mean = 0;
+        for (size_t i = 0; i < n; i++) {
+            double e = (double)img[0].px[i] - img[1].px[i];
+            se += e * e;
+            mean += img[1].px[i];
+        }
+        double rmse = sqrt(se / (double)n);
+        mean /= (double)n;
+        cr_expect(mean > 0.01, "scene %d is not black (mean %g)", sc, mean);
+        if (sc == 0)
+            cr_expect(memcmp(img[0].px, img[1].px, n * sizeof(float)) == 0,
+                      "triangles: packets and single rays give the same bits (rmse %g)", rmse);
+        else
+            cr_expect(rmse <= 1e-5 * mean, "spheres: rmse %g of mean %g", rmse, mean);
+        drt_image_free(&img[0]);
+        drt_image_free(&img[1]);
+        drt_scene_destroy(s);
+    }
+}
+
 Test(render, effects_none_is_the_whitted_integrator)
 {
     /* The same scene with no Integrator (pbrt's default, path) wants
