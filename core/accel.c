@@ -21,7 +21,7 @@ struct geom {
     bool flip;                 /* negate the computed normal (ReverseOrientation, handedness) */
     /* triangles, in the space of the Embree scene that holds them */
     float *P, *N, *uv;
-    uint32_t *idx;
+    const uint32_t *idx;       /* the scene's own array (shared with Embree) */
     uint32_t ntris;
     /* quadrics: object <-> space of the holding scene */
     struct drt_xform space_from_obj;
@@ -253,20 +253,23 @@ static int add_shape(struct drt_accel *a, struct level *lv, int shape, const str
         g->flip = sh->reverse_orientation ^ swaps;
         geo = rtcNewGeometry(a->device, RTC_GEOMETRY_TYPE_TRIANGLE);
         float *P = rtcSetNewGeometryBuffer(geo, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), sh->nverts);
-        uint32_t *I = rtcSetNewGeometryBuffer(geo, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), sh->ntris);
-        if (!P || !I) {
+        /* The scene's index array, shared (the scene outlives the accel):
+         * Embree needs no padding on an index buffer, unlike vertices,
+         * which it gets in world space in a buffer of its own. */
+        rtcSetSharedGeometryBuffer(geo, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, sh->indices, 0,
+                                   3 * sizeof(uint32_t), sh->ntris);
+        if (!P || a->err != DRT_OK) {
             rtcReleaseGeometry(geo);
             return -1;
         }
         g->P = P;
-        g->idx = I;
+        g->idx = sh->indices;
         for (uint32_t v = 0; v < sh->nverts; v++) {
             drt_vec3 p = drt_xform_point(space_from_obj, drt_v3(sh->P[3 * v], sh->P[3 * v + 1], sh->P[3 * v + 2]));
             P[3 * v] = p.x;
             P[3 * v + 1] = p.y;
             P[3 * v + 2] = p.z;
         }
-        memcpy(I, sh->indices, (size_t)sh->ntris * 3 * sizeof(uint32_t));
         if (sh->N) {
             g->N = malloc((size_t)sh->nverts * 3 * sizeof(float));
             if (!g->N) {

@@ -345,6 +345,7 @@ int drt_cmd_render(int argc, char **argv)
 
     struct drt_image img;
     struct drt_render_stats stats;
+    o.no_sums = true; /* one image, written as it is */
     st = drt_dist_render(scene, &o, &img, &stats, &d);
     if (st != DRT_OK) {
         drt_color_destroy(color);

@@ -1,4 +1,5 @@
-/* mesh.c: mesh files through Assimp's C API, and the mesh checks. */
+/* mesh.c: PLY files read directly, other mesh files through Assimp's C API,
+ * and the mesh checks.  See mesh.h. */
 #include "mesh.h"
 
 #include <errno.h>
@@ -123,17 +124,16 @@ static bool any_has_uvs(const struct aiScene *sc)
     return false;
 }
 
-/* ---- PLY files are checked before Assimp sees them ----
+/* ---- PLY files are checked in full, then read ----
  *
- * Assimp trusts what a PLY file says: a 200-byte file whose header declares
- * 10^8 vertices makes it allocate and loop for minutes, a header without
- * end_header makes it wait forever, and some inconsistent files trip its
- * internal assertions (which abort the process) or leak.  pbrt's meshes
+ * A PLY file can say anything in its header: a 200-byte file may declare
+ * 10^8 vertices, a header may never end, a face may name vertex 7 of 3
+ * (Assimp trusted such files, and hung, aborted or leaked).  pbrt's meshes
  * are nearly all PLY, so drt walks the whole file first: the header must be
  * well formed and name vertex positions and faces, the body must hold
  * exactly what the header declares (binary) or at least that many values
- * (ascii), and every face index must name a vertex.  Only then is the file
- * handed to Assimp.  Other formats go to Assimp directly. */
+ * (ascii), and every face index must name a vertex.  Only then is it read
+ * (read_ply below).  Other formats go to Assimp. */
 
 enum ply_format { PLY_ASCII, PLY_LE, PLY_BE };
 
@@ -145,11 +145,40 @@ struct ply_type {
     bool is_float, is_signed;
 };
 
+/* What a vertex property holds, for the reader. */
+enum ply_role { PLY_OTHER, PLY_X, PLY_Y, PLY_Z, PLY_NX, PLY_NY, PLY_NZ, PLY_U, PLY_V };
+
 struct ply_prop {
     struct ply_type item;  /* a scalar, or the items of a list */
     struct ply_type count; /* size 0 for a scalar */
     bool is_index;         /* the face's vertex_indices / vertex_index */
+    enum ply_role role;    /* of a vertex scalar */
 };
+
+/* A checked header: what the body holds and where it starts. */
+struct ply_header {
+    enum ply_format fmt;
+    size_t body;
+    int nelems;
+    struct ply_element *elems;
+};
+
+/* The role of vertex property `name`: the names pbrt-v4's reader (RPly)
+ * and Assimp accept for positions, normals and texture coordinates. */
+static enum ply_role ply_role(const char *name)
+{
+    static const struct {
+        const char *name;
+        enum ply_role role;
+    } roles[] = {{"x", PLY_X},         {"y", PLY_Y},         {"z", PLY_Z},         {"nx", PLY_NX},
+                 {"ny", PLY_NY},       {"nz", PLY_NZ},       {"u", PLY_U},         {"v", PLY_V},
+                 {"s", PLY_U},         {"t", PLY_V},         {"texture_u", PLY_U}, {"texture_v", PLY_V},
+                 {"texture_s", PLY_U}, {"texture_t", PLY_V}};
+    for (size_t i = 0; i < sizeof roles / sizeof roles[0]; ++i)
+        if (strcmp(name, roles[i].name) == 0)
+            return roles[i].role;
+    return PLY_OTHER;
+}
 
 struct ply_element {
     uint64_t count;
@@ -247,7 +276,7 @@ static drt_status ply_bad(const char *path, struct drt_diag *d, const char *why)
 }
 
 static drt_status check_ply(const char *path, const char *data, size_t size,
-                            struct ply_element *elems, struct drt_diag *d)
+                            struct ply_element *elems, struct ply_header *hdr, struct drt_diag *d)
 {
     /* ---- The header, line by line ---- */
     enum ply_format fmt = PLY_ASCII;
@@ -328,6 +357,7 @@ static drt_status check_ply(const char *path, const char *data, size_t size,
                 return ply_bad(path, d, "unknown PLY property type");
             if (e->is_vertex && strcmp(name, "x") == 0)
                 have_x = true;
+            pr->role = e->is_vertex && !pr->count.size ? ply_role(name) : PLY_OTHER;
             pr->is_index = e->is_face && pr->count.size &&
                            (strcmp(name, "vertex_indices") == 0 || strcmp(name, "vertex_index") == 0);
             have_indices |= pr->is_index;
@@ -349,6 +379,7 @@ static drt_status check_ply(const char *path, const char *data, size_t size,
     for (int i = 0; i < nelems; ++i)
         if (elems[i].is_vertex)
             nverts = elems[i].count;
+    *hdr = (struct ply_header){fmt, body, nelems, elems};
 
     /* ---- The body: exactly what the header declares ---- */
     if (fmt == PLY_ASCII) {
@@ -422,11 +453,174 @@ static bool is_ply(const char *path, FILE *f)
     return (n == 3 && memcmp(magic, "ply", 3) == 0) || (dot && strcasecmp(dot, ".ply") == 0);
 }
 
-/* Reads and checks a PLY file (see above); DRT_OK for other formats. */
-static drt_status check_ply_file(const char *path, FILE *f, uint64_t file_size, struct drt_diag *d)
+/* ---- Reading a checked PLY file ----
+ *
+ * Assimp's PLY importer keeps every value of the file as a separate object
+ * and then un-indexes and re-joins the vertices: for the million-triangle
+ * benchmark mesh it takes ~1 s and ~380 MB beyond the mesh itself.  A file
+ * check_ply accepted is simple to read directly: the vertices' positions,
+ * normals and uvs as floats, and every face as a fan (0, k, k+1), as the
+ * Assimp path does, straight into the drt_mesh arrays. */
+
+struct ply_reader {
+    enum ply_format fmt;
+    const unsigned char *q, *end;
+};
+
+/* The next value as a double; false at the end of the data. */
+static bool ply_next(struct ply_reader *r, struct ply_type t, double *out)
 {
-    if (!is_ply(path, f))
-        return DRT_OK;
+    if (r->fmt == PLY_ASCII) {
+        struct ply_cursor c = {(const char *)r->q, (const char *)r->end};
+        while (c.p < c.end && (*c.p == ' ' || *c.p == '\t' || *c.p == '\r' || *c.p == '\n'))
+            ++c.p;
+        const char *s = c.p;
+        while (c.p < c.end && !(*c.p == ' ' || *c.p == '\t' || *c.p == '\r' || *c.p == '\n'))
+            ++c.p;
+        size_t n = (size_t)(c.p - s);
+        char buf[64];
+        if (n == 0 || n >= sizeof buf)
+            return false;
+        memcpy(buf, s, n);
+        buf[n] = '\0';
+        *out = strtod(buf, NULL);
+        r->q = (const unsigned char *)c.p;
+        return true;
+    }
+    if ((size_t)(r->end - r->q) < (size_t)t.size)
+        return false;
+    unsigned char b[8];
+    for (int i = 0; i < t.size; ++i)
+        b[i] = r->fmt == PLY_BE ? r->q[t.size - 1 - i] : r->q[i];
+    r->q += t.size;
+    if (t.is_float) {
+        if (t.size == 4) {
+            float f;
+            memcpy(&f, b, 4);
+            *out = f;
+        } else {
+            memcpy(out, b, 8);
+        }
+        return true;
+    }
+    uint64_t v = 0;
+    for (int i = t.size - 1; i >= 0; --i)
+        v = (v << 8) | b[i];
+    if (t.is_signed && t.size < 8 && (v >> (8 * t.size - 1)) & 1)
+        v |= ~(uint64_t)0 << (8 * t.size); /* sign-extend */
+    *out = t.is_signed ? (double)(int64_t)v : (double)v;
+    return true;
+}
+
+static drt_status read_ply(const char *path, const char *data, size_t size, const struct ply_header *h,
+                           struct drt_mesh *out, struct drt_diag *d)
+{
+    /* The vertex element check_ply indexed against (the last one), what it
+     * holds, and how many triangles the faces make. */
+    const struct ply_element *ve = NULL;
+    bool has[PLY_V + 1] = {false};
+    for (int i = 0; i < h->nelems; ++i)
+        if (h->elems[i].is_vertex)
+            ve = &h->elems[i];
+    for (int j = 0; ve && j < ve->nprops; ++j)
+        has[ve->props[j].role] = true;
+    bool normals = has[PLY_NX] && has[PLY_NY] && has[PLY_NZ], uvs = has[PLY_U] && has[PLY_V];
+    uint64_t nverts = ve ? ve->count : 0;
+    if (nverts >= UINT32_MAX)
+        return drt_diag_set(d, DRT_ERR_NOMEM, path, 0, 0, "mesh file '%s' is too large (%llu vertices)", path,
+                            (unsigned long long)nverts);
+    size_t tcap = 0;
+    for (int i = 0; i < h->nelems; ++i)
+        if (h->elems[i].is_face)
+            tcap += (size_t)h->elems[i].count; /* a first guess: one triangle per face */
+    out->nverts = (uint32_t)nverts;
+    out->P = calloc(3 * (size_t)nverts + 1, sizeof(float));
+    out->N = normals ? malloc((3 * (size_t)nverts + 1) * sizeof(float)) : NULL;
+    out->uv = uvs ? malloc((2 * (size_t)nverts + 1) * sizeof(float)) : NULL;
+    tcap = tcap ? tcap : 1;
+    out->indices = malloc(3 * tcap * sizeof(uint32_t));
+    if (!out->P || !out->indices || (normals && !out->N) || (uvs && !out->uv))
+        goto nomem;
+
+    struct ply_reader r = {h->fmt, (const unsigned char *)data + h->body, (const unsigned char *)data + size};
+    size_t t = 0;
+    for (int i = 0; i < h->nelems; ++i) {
+        const struct ply_element *e = &h->elems[i];
+        for (uint64_t k = 0; k < e->count && e->nprops > 0; ++k)
+            for (int j = 0; j < e->nprops; ++j) {
+                const struct ply_prop *pr = &e->props[j];
+                double v, n = 1;
+                if (pr->count.size && !ply_next(&r, pr->count, &n))
+                    goto corrupt;
+                if (!pr->count.size) {
+                    if (!ply_next(&r, pr->item, &v))
+                        goto corrupt;
+                    if (e == ve) {
+                        float f = (float)v;
+                        switch (pr->role) {
+                        case PLY_X: case PLY_Y: case PLY_Z:
+                            out->P[3 * k + (size_t)(pr->role - PLY_X)] = f;
+                            break;
+                        case PLY_NX: case PLY_NY: case PLY_NZ:
+                            if (normals)
+                                out->N[3 * k + (size_t)(pr->role - PLY_NX)] = f;
+                            break;
+                        case PLY_U: case PLY_V:
+                            if (uvs)
+                                out->uv[2 * k + (size_t)(pr->role - PLY_U)] = f;
+                            break;
+                        default:
+                            break;
+                        }
+                    }
+                    continue;
+                }
+                /* A list: a face's vertex indices become a fan; others are skipped. */
+                uint32_t first = 0, prev = 0;
+                for (uint64_t q = 0; q < (uint64_t)n; ++q) {
+                    if (!ply_next(&r, pr->item, &v))
+                        goto corrupt;
+                    if (!pr->is_index)
+                        continue;
+                    uint32_t idx = (uint32_t)v; /* check_ply: 0 <= v < nverts */
+                    if (q == 0) {
+                        first = idx;
+                    } else if (q >= 2) {
+                        if (t == tcap) {
+                            size_t cap = 2 * tcap;
+                            uint32_t *p = realloc(out->indices, 3 * cap * sizeof(uint32_t));
+                            if (!p || cap >= UINT32_MAX / 3)
+                                goto nomem;
+                            out->indices = p;
+                            tcap = cap;
+                        }
+                        out->indices[3 * t] = first;
+                        out->indices[3 * t + 1] = prev;
+                        out->indices[3 * t + 2] = idx;
+                        ++t;
+                    }
+                    prev = idx;
+                }
+            }
+    }
+    if (t == 0) {
+        drt_mesh_free(out);
+        return drt_diag_set(d, DRT_ERR_SCENE, path, 0, 0, "mesh file '%s' contains no triangles", path);
+    }
+    out->ntris = (uint32_t)t;
+    return DRT_OK;
+corrupt:
+    drt_mesh_free(out);
+    return ply_bad(path, d, "its PLY data ends early");
+nomem:
+    drt_mesh_free(out);
+    return drt_diag_set(d, DRT_ERR_NOMEM, path, 0, 0, "out of memory loading mesh file '%s'", path);
+}
+
+/* Checks a PLY file (see above) and reads it into *out. */
+static drt_status load_ply_file(const char *path, FILE *f, uint64_t file_size, struct drt_mesh *out,
+                                struct drt_diag *d)
+{
     if (file_size > SIZE_MAX)
         return drt_diag_set(d, DRT_ERR_NOMEM, path, 0, 0, "mesh file '%s' is too large", path);
     void *map = mmap(NULL, (size_t)file_size, PROT_READ, MAP_PRIVATE, fileno(f), 0);
@@ -434,8 +628,11 @@ static drt_status check_ply_file(const char *path, FILE *f, uint64_t file_size, 
         return drt_diag_set(d, DRT_ERR_IO, path, 0, 0, "cannot read mesh file '%s': %s", path,
                             strerror(errno));
     struct ply_element *elems = calloc(PLY_MAX_ELEMENTS, sizeof *elems);
-    drt_status st = elems ? check_ply(path, map, (size_t)file_size, elems, d)
+    struct ply_header h = {PLY_ASCII, 0, 0, NULL};
+    drt_status st = elems ? check_ply(path, map, (size_t)file_size, elems, &h, d)
                           : drt_diag_set(d, DRT_ERR_NOMEM, path, 0, 0, "out of memory");
+    if (st == DRT_OK)
+        st = read_ply(path, map, (size_t)file_size, &h, out, d);
     free(elems);
     munmap(map, (size_t)file_size);
     return st;
@@ -547,21 +744,23 @@ drt_status drt_mesh_load(const char *path, struct drt_mesh *out, uint32_t *ndrop
         fclose(f);
         return drt_diag_set(d, DRT_ERR_SCENE, path, 0, 0, "mesh file '%s' is empty", path);
     }
-    drt_status hs = check_ply_file(path, f, (uint64_t)st.st_size, d);
-    fclose(f);
-    if (hs != DRT_OK)
-        return hs;
-
-    const struct aiScene *sc =
-        aiImportFile(path, aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
-                               aiProcess_ValidateDataStructure);
-    if (!sc) {
-        const char *why = aiGetErrorString();
-        return drt_diag_set(d, DRT_ERR_SCENE, path, 0, 0, "cannot import mesh file '%s': %s",
-                            path, why && *why ? why : "unknown Assimp error");
+    drt_status st2;
+    if (is_ply(path, f)) {
+        st2 = load_ply_file(path, f, (uint64_t)st.st_size, out, d);
+        fclose(f);
+    } else {
+        fclose(f);
+        const struct aiScene *sc =
+            aiImportFile(path, aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
+                                   aiProcess_ValidateDataStructure);
+        if (!sc) {
+            const char *why = aiGetErrorString();
+            return drt_diag_set(d, DRT_ERR_SCENE, path, 0, 0, "cannot import mesh file '%s': %s",
+                                path, why && *why ? why : "unknown Assimp error");
+        }
+        st2 = merge_meshes(sc, path, out, d);
+        aiReleaseImport(sc);
     }
-    drt_status st2 = merge_meshes(sc, path, out, d);
-    aiReleaseImport(sc);
     if (st2 != DRT_OK)
         return st2;
 

@@ -1,14 +1,16 @@
 /* mesh.h: triangle meshes from files (PLY, OBJ, glTF and the other formats
  * Assimp reads) and the checks every triangle mesh in a scene passes.
  *
- * Loading goes through Assimp's C API only (assimp/cimport.h); mesh.c is
- * its only includer.  All meshes of a file are merged, with node transforms
- * applied (aiProcess_PreTransformVertices) and identical vertices joined;
- * polygons become fans (0, k, k+1), so a quad splits along its 0-2
- * diagonal.  Normals are taken from the file when it has them and never
- * generated.  PLY files are first checked in full by drt (header, sizes,
- * face indices): Assimp trusts them, and hangs, aborts or leaks on some
- * malformed ones. */
+ * PLY files (pbrt's plymesh) are checked in full by drt (header, sizes,
+ * face indices) and read by drt itself: Assimp's PLY importer trusts the
+ * header (and hangs, aborts or leaks on some malformed files) and needs
+ * ~1 s and ~380 MB beyond the mesh for a million triangles.  Every other
+ * format goes through Assimp's C API (assimp/cimport.h; mesh.c is its only
+ * includer): all meshes of a file are merged, with node transforms applied
+ * (aiProcess_PreTransformVertices) and identical vertices joined.  Either
+ * way polygons become fans (0, k, k+1), so a quad splits along its 0-2
+ * diagonal; normals are taken from the file when it has them and never
+ * generated. */
 #ifndef DRT_CORE_MESH_H
 #define DRT_CORE_MESH_H
 

@@ -366,6 +366,7 @@ drt_status drt_dist_render(const struct drt_scene *scene, const struct drt_rende
     /* render.c's progress bar counts this rank's tiles against all of
      * them, so it would stop at 1/size: only a single process shows one. */
     o.progress = false;
+    o.no_sums = false; /* rank 0 gathers the sums with the pixels */
     char ckpt[PATH_MAX], resume[PATH_MAX];
     if (opts->checkpoint) {
         snprintf(ckpt, sizeof ckpt, "%s.rank%d-of-%d", opts->checkpoint, g_rank, g_size);

@@ -693,8 +693,9 @@ drt_status drt_render(const struct drt_scene *scene, const struct drt_render_opt
         out->chnames[i] = names[i];
     size_t npx = (size_t)c->w * (size_t)c->h;
     out->px = calloc(npx * (size_t)out->nch, sizeof(float));
-    out->sum = calloc(npx * 4, sizeof(double));
-    if (!out->px || !out->sum) {
+    bool sums = !opts->no_sums || opts->checkpoint || opts->resume;
+    out->sum = sums ? calloc(npx * 4, sizeof(double)) : NULL;
+    if (!out->px || (sums && !out->sum)) {
         st = drt_diag_set(d, DRT_ERR_NOMEM, "", 0, 0, "out of memory for a %dx%d image", c->w, c->h);
         goto done;
     }

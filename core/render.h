@@ -71,6 +71,10 @@ struct drt_render_opts {
     /* Trace camera rays one by one instead of in 4x4-pixel packets (the
      * same image; for benchmarks and tests). */
     bool single_rays;
+    /* Do not keep the per-pixel double sums (img->sum stays NULL; 32 bytes a
+     * pixel) when nothing will combine this image with another.  Ignored
+     * with checkpoint or resume, which save and restore the sums. */
+    bool no_sums;
 };
 
 struct drt_render_stats {
@@ -93,7 +97,7 @@ struct drt_image {
     const char *chnames[9];
     /* Per-pixel sums for reduction across passes and ranks (double):
      * sum of w*L (3), sum of w, and for variance the Welford state. */
-    double *sum;            /* 4 per pixel: sum wL.r, wL.g, wL.b, sum w */
+    double *sum;            /* 4 per pixel: sum wL.r, wL.g, wL.b, sum w; NULL with opts.no_sums */
 };
 
 /* Default options: seed 0, spp from scene, all effects the scene wants. */

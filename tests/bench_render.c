@@ -2,7 +2,7 @@
  *
  *     bench_render [--reps N] [--out FILE.json] [--samplers FILE] [--isa NAME]
  *                  [--only NAME[,NAME]] [--capture-mrays M] [--wait-idle S]
- *                  [--quiet-cores C]
+ *                  [--quiet-cores C] [--single-rays]
  *
  * For each benchmark scene (the table below), at the scene's resolution with
  * fixed spp and seed:
@@ -314,6 +314,7 @@ struct config {
     double quiet;          /* a run is rerun when others used more cores than this */
     const char *out, *samplers;
     char only[256];
+    bool single_rays;      /* --single-rays: camera rays one by one, not in packets */
 };
 
 static drt_status load(const char *path, struct drt_scene **scene, struct drt_render_opts *o, int spp,
@@ -330,6 +331,8 @@ static drt_status load(const char *path, struct drt_scene **scene, struct drt_re
     o->spp = spp;
     o->seed = BENCH_SEED;
     o->isa = cfg->isa;
+    o->no_sums = true;      /* as `drt render` renders one image */
+    o->single_rays = cfg->single_rays;
     return DRT_OK;
 }
 
@@ -988,6 +991,7 @@ static void usage(FILE *f)
 {
     fprintf(f, "usage: bench_render [--reps N] [--out FILE.json] [--samplers FILE] [--isa NAME]\n"
                "                    [--only NAME[,NAME]] [--capture-mrays M] [--wait-idle S] [--quiet-cores C]\n"
+               "                    [--single-rays]\n"
                "scenes:");
     for (int s = 0; s < NSCENES; s++)
         fprintf(f, " %s", g_scenes[s].name);
@@ -1025,6 +1029,8 @@ int main(int argc, char **argv)
             snprintf(isa, sizeof isa, "isa=%s", v);
             cfg.isa = strcmp(v, "default") ? isa : NULL;
             i++;
+        } else if (!strcmp(a, "--single-rays")) {
+            cfg.single_rays = true;
         } else if (!strcmp(a, "--only") && v) {
             snprintf(cfg.only, sizeof cfg.only, "%s", v);
             i++;

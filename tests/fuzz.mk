@@ -1,6 +1,8 @@
-# fuzz.mk: `make fuzz`, the scene parser under libFuzzer (included by the Makefile).
+# fuzz.mk: `make fuzz`, the scene parser and the PLY reader under libFuzzer
+# (included by the Makefile).
 #
-#   make fuzz                      build build-fuzz/fuzz_parse and fuzz for 60 s
+#   make fuzz                      build build-fuzz/fuzz_parse and fuzz for 60 s, then
+#                                  build-fuzz/fuzz_ply (core/mesh.c's PLY reader) for 60 s
 #   make fuzz FUZZ_SECONDS=600     longer
 #   make fuzz-build                only build
 #   build-fuzz/fuzz_parse FILE     replay one input (a reproducer, a scene)
@@ -56,9 +58,36 @@ FUZZ_TYPES   := integer float point2 vector2 point3 point vector3 vector normal3
 FUZZ_ENV     := ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1 \
                 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 
-.PHONY: fuzz fuzz-build
+# The PLY reader: inputs are PLY files (seeded from every PLY in the repository).
+FUZZ_PLY_BIN    := $(FUZZ_BUILD)/fuzz_ply
+FUZZ_PLY_CORPUS := $(FUZZ_BUILD)/corpus_ply
+FUZZ_PLY_SRCS   := tests/fuzz_ply.c core/mesh.c core/status.c core/log.c
 
-fuzz-build: $(FUZZ_BIN) $(FUZZ_DICT)
+.PHONY: fuzz fuzz-build fuzz-ply
+
+fuzz-build: $(FUZZ_BIN) $(FUZZ_DICT) $(FUZZ_PLY_BIN)
+
+$(FUZZ_PLY_BIN): $(FUZZ_PLY_SRCS) $(wildcard core/*.h) tests/fuzz.mk
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -o $@ $(FUZZ_PLY_SRCS) $(FUZZ_LIBS)
+
+fuzz-ply: $(FUZZ_PLY_BIN)
+	@mkdir -p $(FUZZ_PLY_CORPUS) $(FUZZ_ARTS)
+	@for f in scenes/*.ply tests/data/*.ply; do \
+	  [ -f "$$f" ] && head -c 65536 "$$f" >$(FUZZ_PLY_CORPUS)/seed-$$(echo "$$f" | tr / _); done; true
+	@rm -f $(FUZZ_ARTS)/*
+	@echo "fuzz: $(FUZZ_PLY_BIN) for $(FUZZ_SECONDS) s on $(FUZZ_PLY_CORPUS) ($$(ls $(FUZZ_PLY_CORPUS) | wc -l) inputs)"
+	@$(FUZZ_ENV) $(abspath $(FUZZ_PLY_BIN)) -max_len=65536 -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+	  -max_total_time=$(FUZZ_SECONDS) -artifact_prefix=$(abspath $(FUZZ_ARTS))/ $(abspath $(FUZZ_PLY_CORPUS)) \
+	  >$(FUZZ_BUILD)/fuzz_ply.log 2>&1; rc=$$?; \
+	tail -n 12 $(FUZZ_BUILD)/fuzz_ply.log; \
+	arts=$$(ls $(FUZZ_ARTS) 2>/dev/null); \
+	if [ $$rc != 0 ] || [ -n "$$arts" ]; then \
+	  echo "fuzz: FAILED (exit $$rc); full log: $(FUZZ_BUILD)/fuzz_ply.log"; \
+	  for a in $$arts; do echo "fuzz: reproducer: $(FUZZ_ARTS)/$$a"; done; \
+	  exit 1; \
+	fi; \
+	echo "fuzz: PLY reader: no finding in $(FUZZ_SECONDS) s"
 
 $(FUZZ_BIN): $(FUZZ_SRCS) $(wildcard core/*.h) tests/fuzz.mk
 	@mkdir -p $(@D)
@@ -91,3 +120,4 @@ fuzz: $(FUZZ_BIN) $(FUZZ_DICT)
 	  exit 1; \
 	fi; \
 	echo "fuzz: no finding in $(FUZZ_SECONDS) s"
+	@$(MAKE) --no-print-directory fuzz-ply

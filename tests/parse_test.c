@@ -1075,6 +1075,87 @@ Test(parse, mesh_file_errors)
     drt_scene_destroy(s);
 }
 
+/* drt reads PLY files itself (core/mesh.c): the values of a hand-written
+ * file, in ascii and in big-endian binary with doubles, shorts and an extra
+ * element, come back exactly, and a pentagon becomes the fan (0,1,2),
+ * (0,2,3), (0,3,4). */
+static void write_file(const char *path, const void *data, size_t n)
+{
+    FILE *f = fopen(path, "wb");
+    cr_assert_not_null(f);
+    cr_assert_eq(fwrite(data, 1, n, f), n);
+    fclose(f);
+}
+
+Test(parse, ply_values_read_exactly)
+{
+    static const float P[5][3] = {{0, 0, 0}, {1, 0, 0}, {1.5f, 1, 0.25f}, {0.5f, 2, -0.5f}, {-0.5f, 1, 0}};
+    static const float UV[5][2] = {{0, 0}, {1, 0}, {1, 0.5f}, {0.5f, 1}, {0, 0.5f}};
+    static const uint32_t fan[9] = {0, 1, 2, 0, 2, 3, 0, 3, 4};
+    char ascii[2048];
+    int n = snprintf(ascii, sizeof ascii,
+                     "ply\nformat ascii 1.0\ncomment a pentagon\nelement vertex 5\nproperty float x\n"
+                     "property float y\nproperty float z\nproperty uchar red\nproperty float s\nproperty float t\n"
+                     "element face 1\nproperty list uchar int vertex_indices\nelement edge 1\n"
+                     "property list uchar int vertex_pair\nend_header\n");
+    for (int v = 0; v < 5; v++)
+        n += snprintf(ascii + n, sizeof ascii - (size_t)n, "%.9g %.9g %.9g 200 %.9g %.9g\n", (double)P[v][0],
+                      (double)P[v][1], (double)P[v][2], (double)UV[v][0], (double)UV[v][1]);
+    n += snprintf(ascii + n, sizeof ascii - (size_t)n, "5 0 1 2 3 4\n2 0 1\n");
+    write_file("/tmp/drt_parse_test_ascii.ply", ascii, (size_t)n);
+
+    /* Big-endian: double x y z, float u v, short indices, an int8 count. */
+    unsigned char bin[1024];
+    const char *hdr = "ply\nformat binary_big_endian 1.0\nelement vertex 5\nproperty double x\nproperty double y\n"
+                      "property double z\nproperty float u\nproperty float v\nelement face 1\n"
+                      "property list char short vertex_indices\nend_header\n";
+    size_t m = strlen(hdr);
+    memcpy(bin, hdr, m);
+    for (int v = 0; v < 5; v++) {
+        for (int c = 0; c < 3; c++) {
+            double x = P[v][c];
+            uint64_t b;
+            memcpy(&b, &x, 8);
+            for (int k = 7; k >= 0; k--)
+                bin[m++] = (unsigned char)(b >> (8 * k));
+        }
+        for (int c = 0; c < 2; c++) {
+            uint32_t b;
+            memcpy(&b, &UV[v][c], 4);
+            for (int k = 3; k >= 0; k--)
+                bin[m++] = (unsigned char)(b >> (8 * k));
+        }
+    }
+    bin[m++] = 5;
+    for (int v = 0; v < 5; v++) {
+        bin[m++] = 0;
+        bin[m++] = (unsigned char)v;
+    }
+    write_file("/tmp/drt_parse_test_be.ply", bin, m);
+
+    const char *paths[2] = {"/tmp/drt_parse_test_ascii.ply", "/tmp/drt_parse_test_be.ply"};
+    for (int i = 0; i < 2; i++) {
+        struct drt_mesh me;
+        struct drt_diag d;
+        uint32_t dropped;
+        cr_assert_eq(drt_mesh_load(paths[i], &me, &dropped, &d), DRT_OK, "%s: %s", paths[i], d.msg);
+        cr_assert_eq(me.nverts, 5, "%s", paths[i]);
+        cr_assert_eq(me.ntris, 3, "%s", paths[i]);
+        cr_assert_null(me.N);
+        cr_assert_not_null(me.uv);
+        for (int v = 0; v < 5; v++) {
+            for (int c = 0; c < 3; c++)
+                cr_assert_eq(me.P[3 * v + c], P[v][c], "%s: P[%d][%d]", paths[i], v, c);
+            for (int c = 0; c < 2; c++)
+                cr_assert_eq(me.uv[2 * v + c], UV[v][c], "%s: uv[%d][%d]", paths[i], v, c);
+        }
+        for (int k = 0; k < 9; k++)
+            cr_assert_eq(me.indices[k], fan[k], "%s: index %d", paths[i], k);
+        drt_mesh_free(&me);
+        remove(paths[i]);
+    }
+}
+
 Test(parse, mesh_module_directly)
 {
     struct drt_mesh m;
