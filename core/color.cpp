@@ -17,6 +17,7 @@
 
 #include <OpenColorIO/OpenColorIO.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
@@ -210,6 +211,52 @@ drt_status drt_color_apply(const struct drt_color *c, float *pixels, size_t npix
         // One row of npixels; OCIO leaves a 4th (alpha) channel untouched.
         OCIO::PackedImageDesc img(pixels, (long)npixels, 1, (long)nch);
         c->cpu->apply(img);
+        return DRT_OK;
+    } catch (const std::exception &e) {
+        return fail(d, "", std::string("OpenColorIO: ") + e.what());
+    } catch (...) {
+        return fail(d, "", "OpenColorIO: unknown exception");
+    }
+}
+
+drt_status drt_color_decode(float *pixels, size_t npixels, int nch, const char *encoding, struct drt_diag *d)
+{
+    try {
+        if (!encoding || nch < 1 || nch > 4 || (!pixels && npixels))
+            return fail(d, "", "drt_color_decode: bad arguments");
+        std::string enc = encoding;
+        if (enc == "linear" || npixels == 0)
+            return DRT_OK;
+        OCIO::ConstTransformRcPtr tr;
+        float gamma = 0;
+        if (enc == "sRGB") {
+            // OpenColorIO's sRGB curve: forward is the decoding direction
+            OCIO::ExponentWithLinearTransformRcPtr t = OCIO::ExponentWithLinearTransform::Create();
+            const double g[4] = {2.4, 2.4, 2.4, 1.0}, o[4] = {0.055, 0.055, 0.055, 0.0};
+            t->setGamma(g);
+            t->setOffset(o);
+            tr = t;
+        } else if (std::sscanf(encoding, "gamma %f", &gamma) == 1 && gamma > 0) {
+            OCIO::ExponentTransformRcPtr t = OCIO::ExponentTransform::Create();
+            const double v[4] = {gamma, gamma, gamma, 1.0};
+            t->setValue(v);
+            tr = t;
+        } else {
+            return fail(d, "", "unknown image encoding \"" + enc + "\" (sRGB, linear or \"gamma G\")");
+        }
+        OCIO::ConstConfigRcPtr raw = OCIO::Config::CreateRaw();
+        OCIO::ConstCPUProcessorRcPtr cpu = raw->getProcessor(tr)->getDefaultCPUProcessor();
+        // OCIO works on RGB or RGBA: grey and grey+alpha go through as RGB.
+        if (nch == 3 || nch == 4) {
+            OCIO::PackedImageDesc img(pixels, (long)npixels, 1, (long)nch);
+            cpu->apply(img);
+            return DRT_OK;
+        }
+        for (size_t i = 0; i < npixels; i++) {
+            float rgb[3] = {pixels[i * (size_t)nch], pixels[i * (size_t)nch], pixels[i * (size_t)nch]};
+            cpu->applyRGB(rgb);
+            pixels[i * (size_t)nch] = rgb[0];
+        }
         return DRT_OK;
     } catch (const std::exception &e) {
         return fail(d, "", std::string("OpenColorIO: ") + e.what());

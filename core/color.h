@@ -35,6 +35,14 @@ void drt_color_destroy(struct drt_color *c); /* accepts NULL */
 drt_status drt_color_apply(const struct drt_color *c, float *pixels, size_t npixels, int nch,
                            struct drt_diag *d);
 
+/* Decode npixels pixels of nch (1 to 4; a 2nd or 4th channel, alpha, is
+ * untouched) interleaved floats in place from an image encoding to linear
+ * values: "sRGB" (IEC 61966-2-1: the linear toe below 0.04045, then
+ * ((v + 0.055) / 1.055)^2.4), "gamma G" (v^G) or "linear" (nothing), for
+ * the 8- and 16-bit images of imagemap textures.  Unknown encodings are
+ * DRT_ERR_COLOR. */
+drt_status drt_color_decode(float *pixels, size_t npixels, int nch, const char *encoding, struct drt_diag *d);
+
 /* Names actually used, for metadata and `drt info`: the config's
  * description or path, the display, the view. Borrowed; live as long as c. */
 const char *drt_color_config_name(const struct drt_color *c);

@@ -463,8 +463,8 @@ drt_status drt_image_write(const char *path, const float *pixels, int w, int h, 
     }
 }
 
-drt_status drt_image_read(const char *path, float **pixels, int *w, int *h, int *nch,
-                          char ***chnames, struct drt_diag *d)
+drt_status drt_image_read_ex(const char *path, float **pixels, int *w, int *h, int *nch,
+                             char ***chnames, int *is_float, struct drt_diag *d)
 {
     float *buf = nullptr;
     char **names = nullptr;
@@ -524,6 +524,10 @@ drt_status drt_image_read(const char *path, float **pixels, int *w, int *h, int 
             }
             *chnames = names;
         }
+        if (is_float) {
+            OIIO::TypeDesc::BASETYPE b = (OIIO::TypeDesc::BASETYPE)spec.format.basetype;
+            *is_float = b == OIIO::TypeDesc::FLOAT || b == OIIO::TypeDesc::HALF || b == OIIO::TypeDesc::DOUBLE;
+        }
         in->close();
         *pixels = buf;
         *w = spec.width;
@@ -547,6 +551,12 @@ drt_status drt_image_read(const char *path, float **pixels, int *w, int *h, int 
             *chnames = nullptr;
         return fail(d, DRT_ERR_IO, "read", path, "unknown exception");
     }
+}
+
+drt_status drt_image_read(const char *path, float **pixels, int *w, int *h, int *nch,
+                          char ***chnames, struct drt_diag *d)
+{
+    return drt_image_read_ex(path, pixels, w, h, nch, chnames, nullptr, d);
 }
 
 void drt_image_free_names(char **names, int nch)

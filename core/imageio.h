@@ -47,6 +47,11 @@ drt_status drt_image_write(const char *path, const float *pixels, int w, int h, 
  * array of nch malloc'ed names (free with drt_image_free_names). */
 drt_status drt_image_read(const char *path, float **pixels, int *w, int *h, int *nch,
                           char ***chnames, struct drt_diag *d);
+/* The same, and *is_float (if not NULL) says whether the file stores
+ * floating-point values (EXR, HDR, float TIFF: scene-linear) rather than
+ * integers (PNG, JPEG, 8/16-bit TIFF: usually display-encoded). */
+drt_status drt_image_read_ex(const char *path, float **pixels, int *w, int *h, int *nch,
+                             char ***chnames, int *is_float, struct drt_diag *d);
 void drt_image_free_names(char **names, int nch);
 
 /* Read one metadata attribute of an image as a string into buf (always

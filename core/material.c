@@ -6,6 +6,7 @@
 #include <pthread.h>
 
 #include "microfacet.h"
+#include "texture.h"
 
 static drt_rgb tex_lookup(const struct drt_scene *scene, const struct drt_tex_rgb *t, drt_vec2 uv)
 {
@@ -21,8 +22,7 @@ static drt_rgb tex_lookup(const struct drt_scene *scene, const struct drt_tex_rg
         return (sum & 1) == 0 ? tx->tex1 : tx->tex2;
     }
     case DRT_TEX_IMAGEMAP:
-        /* Image textures are not loaded yet; the parser warned. */
-        return tx->value;
+        return drt_texture_image_eval(tx, uv);
     }
     return t->value;
 }

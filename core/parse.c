@@ -141,6 +141,8 @@ void drt_scene_destroy(struct drt_scene *s)
         free(sp);
     }
     free(s->materials);
+    for (int i = 0; i < s->ntextures; ++i)
+        free(s->textures[i].px);
     free(s->textures);
     free(s->shapes);
     free(s->area_lights);
@@ -2202,7 +2204,7 @@ static drt_status do_texture_spectrum(struct parser *P, const char *name, const 
     memset(&t, 0, sizeof t);
     t.kind = DRT_TEX_CONSTANT;
     t.loc = loc;
-    t.uscale = t.vscale = 1;
+    t.uscale = t.vscale = t.scale = 1;
     TRY(copy_name(P, t.name, sizeof t.name, name, loc, "texture name"));
     if (strcmp(cls, "constant") == 0) {
         TRY(p_color(P, pl, "value", U_UNBOUNDED, drt_rgb_all(1), false, &t.value, NULL, NULL));
@@ -2231,29 +2233,43 @@ static drt_status do_texture_spectrum(struct parser *P, const char *name, const 
                         strerror(ENOENT));
         TRY(copy_name(P, t.filename, sizeof t.filename, path, floc, "texture file name"));
         TRY(check_mapping(P, pl, &t));
-        /* Parameters drt's image lookup does not honour */
-        float scale;
-        bool invert;
         const char *enc, *wrap, *filter;
+        struct drt_loc eloc = loc, wloc = loc;
         float aniso;
-        TRY(p_float(P, pl, "scale", 1, &scale, NULL));
-        TRY(p_bool(P, pl, "invert", false, &invert));
-        TRY(p_string(P, pl, "encoding", "sRGB", &enc, NULL));
-        TRY(p_string(P, pl, "wrap", "repeat", &wrap, NULL));
+        TRY(p_float(P, pl, "scale", 1, &t.scale, NULL));
+        TRY(p_bool(P, pl, "invert", false, &t.invert));
+        TRY(p_string(P, pl, "encoding", "sRGB", &enc, &eloc));
+        TRY(p_string(P, pl, "wrap", "repeat", &wrap, &wloc));
         TRY(p_string(P, pl, "filter", "bilinear", &filter, NULL));
         TRY(p_float(P, pl, "maxanisotropy", 8, &aniso, NULL));
-        if (scale != 1)
-            warnf(loc, "texture \"%s\": \"scale\" %g is not supported; ignored", name, (double)scale);
-        if (invert)
-            warnf(loc, "texture \"%s\": \"invert\" is not supported; ignored", name);
-        if (strcmp(enc, "sRGB") != 0)
-            warnf(loc, "texture \"%s\": encoding \"%s\" is not supported; drt decodes images itself",
-                  name, enc);
-        if (strcmp(wrap, "repeat") != 0)
-            warnf(loc, "texture \"%s\": wrap mode \"%s\" is not supported; repeat used", name, wrap);
-        struct param *g = find(pl, "gamma"); /* pbrt-v3 */
-        if (g)
+        if (!isfinite(t.scale))
+            return errf(P, DRT_ERR_SCENE, loc, "texture \"%s\": \"scale\" must be finite", name);
+        /* pbrt-v3 wrote "bool gamma": true for sRGB-encoded 8-bit images */
+        struct param *g = find(pl, "gamma");
+        if (g && g->type == PT_BOOL && g->n == 1) {
             g->used = true;
+            if (!find(pl, "encoding"))
+                enc = g->bools[0] ? "sRGB" : "linear";
+        }
+        float gamma;
+        if (strcmp(enc, "sRGB") != 0 && strcmp(enc, "linear") != 0 &&
+            !(sscanf(enc, "gamma %f", &gamma) == 1 && gamma > 0 && isfinite(gamma)))
+            return errf(P, DRT_ERR_SCENE, eloc, "texture \"%s\": unknown encoding \"%s\" (sRGB, linear or "
+                        "\"gamma G\")", name, enc);
+        snprintf(t.encoding, sizeof t.encoding, "%s", enc);
+        if (strcmp(wrap, "repeat") == 0)
+            t.wrap = DRT_WRAP_REPEAT;
+        else if (strcmp(wrap, "black") == 0)
+            t.wrap = DRT_WRAP_BLACK;
+        else if (strcmp(wrap, "clamp") == 0)
+            t.wrap = DRT_WRAP_CLAMP;
+        else
+            return errf(P, DRT_ERR_SCENE, wloc, "texture \"%s\": unknown wrap mode \"%s\" (repeat, black or "
+                        "clamp)", name, wrap);
+        t.nearest = strcmp(filter, "point") == 0;
+        if (!t.nearest && strcmp(filter, "bilinear") != 0)
+            warnf(loc, "texture \"%s\": filter \"%s\" is not supported (no MIP-maps); bilinear used", name,
+                  filter);
     } else {
         warnf(loc, "texture class \"%s\" is not supported; texture \"%s\" is a constant 0.5", cls,
               name);
@@ -3874,8 +3890,9 @@ static void scene_defaults(struct drt_scene *s)
     snprintf(s->sampler.name, sizeof s->sampler.name, "zsobol");
     s->sampler.spp = 16;
     s->sampler.loc = nowhere;
-    snprintf(s->filter.name, sizeof s->filter.name, "box");
-    s->filter.xradius = s->filter.yradius = 0.5f;
+    /* pbrt-v4's default filter: gaussian, radius 1.5, sigma 0.5 */
+    snprintf(s->filter.name, sizeof s->filter.name, "gaussian");
+    s->filter.xradius = s->filter.yradius = 1.5f;
     s->filter.sigma = 0.5f;
     s->filter.B = s->filter.C = 1.0f / 3.0f;
     s->filter.tau = 3;
@@ -4004,10 +4021,10 @@ done:
     return DRT_OK;
 }
 
-drt_status drt_scene_load(const char *path, struct drt_scene **out, struct drt_diag *d)
+drt_status drt_scene_parse(const char *path, struct drt_scene **out, struct drt_diag *d)
 {
     if (!out)
-        return drt_diag_set(d, DRT_ERR_USAGE, "", 0, 0, "drt_scene_load: out is NULL");
+        return drt_diag_set(d, DRT_ERR_USAGE, "", 0, 0, "drt_scene_parse: out is NULL");
     if (!path || !path[0]) {
         *out = NULL;
         return drt_diag_set(d, DRT_ERR_USAGE, "", 0, 0, "no scene file given");
@@ -4015,14 +4032,14 @@ drt_status drt_scene_load(const char *path, struct drt_scene **out, struct drt_d
     return load(path, NULL, NULL, out, d);
 }
 
-drt_status drt_scene_load_string(const char *text, const char *name, struct drt_scene **out,
-                                 struct drt_diag *d)
+drt_status drt_scene_parse_string(const char *text, const char *name, struct drt_scene **out,
+                                  struct drt_diag *d)
 {
     if (!out)
-        return drt_diag_set(d, DRT_ERR_USAGE, "", 0, 0, "drt_scene_load_string: out is NULL");
+        return drt_diag_set(d, DRT_ERR_USAGE, "", 0, 0, "drt_scene_parse_string: out is NULL");
     if (!text) {
         *out = NULL;
-        return drt_diag_set(d, DRT_ERR_USAGE, "", 0, 0, "drt_scene_load_string: text is NULL");
+        return drt_diag_set(d, DRT_ERR_USAGE, "", 0, 0, "drt_scene_parse_string: text is NULL");
     }
     return load(NULL, text, name && name[0] ? name : "<string>", out, d);
 }

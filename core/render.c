@@ -162,6 +162,11 @@ struct origin {
     bool from_diffuse;    /* the sampled lobe was diffuse (ambient covered the environment) */
     float pdf;            /* its solid-angle pdf times the branch count */
     drt_vec3 p;           /* where it was spawned */
+    /* A rough lobe collapsed to its mirror direction when no light effect
+     * samples the environment: direct() gave that lobe the area and point
+     * lights but the environment only to diffuse lobes (Whitted's ambient),
+     * so the environment seen along this ray is counted. */
+    bool sees_env;
 };
 
 static drt_rgb trace(const struct ctx *c, struct tls *t, struct drt_ray *ray, enum drt_ray_kind kind, int depth,
@@ -175,7 +180,7 @@ static drt_rgb escaped(const struct ctx *c, const struct drt_ray *ray, const str
         const struct drt_light *l = &c->lights.lights[j];
         if (l->type != DRT_LT_INFINITE)
             continue;
-        if (org->count_emission) {
+        if (org->count_emission || org->sees_env) {
             L = drt_rgb_add(L, l->I);
         } else if (org->sampled) {
             if (c->light_fx >= 0) {
@@ -319,7 +324,7 @@ static drt_rgb shade(const struct ctx *c, struct tls *t, const struct drt_ray *r
                     continue;
                 drt_vec3 wi = drt_frame_from_local(&b.frame, sc.wi);
                 struct drt_ray r2 = {drt_spawn_point(&s, wi), wi, 0, INFINITY, ray->time};
-                struct origin o2 = {false, true, lobe->kind == DRT_LOBE_DIFFUSE, sc.pdf * (float)K, s.p};
+                struct origin o2 = {false, true, lobe->kind == DRT_LOBE_DIFFUSE, sc.pdf * (float)K, s.p, false};
                 drt_rgb Li = trace(c, t, &r2, DRT_RAY_SCATTER, depth + 1, mix32(node, ++child), key, drt_rgb_mul(beta, w), &o2);
                 L = drt_rgb_madd(L, w, Li);
             }
@@ -337,7 +342,7 @@ static drt_rgb shade(const struct ctx *c, struct tls *t, const struct drt_ray *r
             struct drt_ray r2 = {drt_spawn_point(&s, wi), wi, 0, INFINITY, ray->time};
             /* A delta lobe sees emitters directly; a rough lobe collapsed to
              * its mirror direction already met the lights in direct(). */
-            struct origin o2 = {lobe->specular, false, false, 0, s.p};
+            struct origin o2 = {lobe->specular, false, false, 0, s.p, !lobe->specular && c->light_fx < 0};
             drt_rgb Li = trace(c, t, &r2, dw[k].transmit ? DRT_RAY_REFRACT : DRT_RAY_REFLECT, depth + 1, mix32(node, ++child), key, drt_rgb_mul(beta, dw[k].weight), &o2);
             L = drt_rgb_madd(L, dw[k].weight, Li);
         }
@@ -453,7 +458,7 @@ static void render_block(struct ctx *c, struct tls *t, int x0, int y0, int bw, i
         for (int k = 0; k < n; k++) {
             struct drt_sample_key key = {(uint32_t)(c->x0 + x0 + k % bw), (uint32_t)(c->y0 + y0 + k / bw),
                                          (uint32_t)i, 0};
-            struct origin o = {true, false, false, 0, r[k].o};
+            struct origin o = {true, false, false, 0, r[k].o, false};
             drt_rgb L = shade(c, t, &r[k], hits >> k & 1 ? &h[k] : NULL, 0, 0, key, drt_rgb_all(1), &o);
             pixel_add(&acc[k], t, L, w[k]);
         }

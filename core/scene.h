@@ -83,13 +83,24 @@ struct drt_integrator_desc {
 
 /* A texture: a constant, a checkerboard of two colours in (u,v), or an image. */
 enum drt_texture_kind { DRT_TEX_CONSTANT, DRT_TEX_CHECKERBOARD, DRT_TEX_IMAGEMAP };
+enum drt_tex_wrap { DRT_WRAP_REPEAT, DRT_WRAP_BLACK, DRT_WRAP_CLAMP };
 struct drt_texture {
     enum drt_texture_kind kind;
     char name[128];
-    drt_rgb value;        /* constant */
+    drt_rgb value;        /* constant; an imagemap whose image is not loaded */
     drt_rgb tex1, tex2;   /* checkerboard: tex1 where floor(u*us+ud)+floor(v*vs+vd) is even */
     float uscale, vscale, udelta, vdelta;
-    char filename[1024];  /* imagemap, resolved relative to the including file */
+    /* imagemap (pbrt-v4 SpectrumImageTexture): scale * image(s, 1 - t),
+     * then 1 - that when invert, clamped at 0; s = u*us + ud, t = v*vs + vd */
+    char filename[1024];  /* resolved relative to the including file */
+    char encoding[32];    /* of 8/16-bit images: "sRGB", "linear" or "gamma G" */
+    float scale;
+    bool invert, nearest; /* nearest: filter "point", else bilinear */
+    enum drt_tex_wrap wrap;
+    /* The decoded image (linear RGB, row 0 at the top), filled by
+     * drt_scene_load_textures; NULL until then. */
+    float *px;
+    int w, h;
     struct drt_loc loc;
 };
 
@@ -206,16 +217,26 @@ struct drt_scene {
     void *priv;
 };
 
-/* Parse a pbrt-v4 (or v3) scene file.  On error returns DRT_ERR_PARSE
- * (syntax, types, counts), DRT_ERR_SCENE (invalid values: negative radius,
- * index out of range, NaN) or DRT_ERR_IO (missing file), with d giving
- * file:line:col, and *out NULL.  Warnings (unknown directives or parameters,
- * unsupported features) go to drt_warn_at(). */
+/* Load a pbrt-v4 (or v3) scene file: parse it (core/parse.c), then read
+ * its texture images (drt_scene_load_textures, core/texture.c).  On error
+ * returns DRT_ERR_PARSE (syntax, types, counts), DRT_ERR_SCENE (invalid
+ * values: negative radius, index out of range, NaN) or DRT_ERR_IO (missing
+ * or unreadable file), with d giving file:line:col, and *out NULL.
+ * Warnings (unknown directives or parameters, unsupported features) go to
+ * drt_warn_at(). */
 drt_status drt_scene_load(const char *path, struct drt_scene **out, struct drt_diag *d);
 /* The same from a string; `name` is used in diagnostics and relative paths
  * resolve from the current directory. */
 drt_status drt_scene_load_string(const char *text, const char *name, struct drt_scene **out,
                                  struct drt_diag *d);
+/* Parsing alone (core/parse.c): no image is read, so imagemap textures keep
+ * px NULL and render as their `value`.  For the parser's fuzzer and tests. */
+drt_status drt_scene_parse(const char *path, struct drt_scene **out, struct drt_diag *d);
+drt_status drt_scene_parse_string(const char *text, const char *name, struct drt_scene **out,
+                                  struct drt_diag *d);
+/* Read and decode the image of every imagemap texture (core/texture.c);
+ * an unreadable image is DRT_ERR_IO at the Texture directive. */
+drt_status drt_scene_load_textures(struct drt_scene *s, struct drt_diag *d);
 void drt_scene_destroy(struct drt_scene *s); /* accepts NULL */
 
 #endif

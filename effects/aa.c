@@ -2,10 +2,11 @@
  *
  * Maps u in [0,1)^2 to a film position around the pixel centre distributed
  * as the pixel filter (filter importance sampling, as pbrt-v4's
- * FilterSampler): box exactly; triangle by inverting the tent; gaussian and
- * mitchell through a tabulated 1D CDF of |f| per axis (the filters are
- * separable).  The sample's weight is f/p normalised, i.e. the sign of f up
- * to the table's resolution, so negative lobes (mitchell) subtract. */
+ * FilterSampler): box exactly; triangle by inverting the tent; gaussian,
+ * mitchell and sinc (pbrt-v4's Lanczos-windowed sinc) through a tabulated
+ * 1D CDF of |f| per axis (the filters are separable).  The sample's weight
+ * is f/p normalised, i.e. the sign of f up to the table's resolution, so
+ * negative lobes (mitchell, sinc) subtract. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -49,8 +50,20 @@ static float mitchell1d(float x, float B, float C)
     return 0;
 }
 
+/* sin(pi x) / (pi x) windowed by sinc(x / tau), zero beyond the radius (pbrt-v4's WindowedSinc). */
+static float sinc1(float x)
+{
+    return fabsf(x) < 1e-5f ? 1 : sinf(DRT_PI * x) / (DRT_PI * x);
+}
+static float windowed_sinc(float x, float radius, float tau)
+{
+    return fabsf(x) > radius ? 0 : sinc1(x) * sinc1(x / tau);
+}
+
 static float filter1d(const struct drt_filter_desc *fd, float x, float radius)
 {
+    if (strcmp(fd->name, "sinc") == 0)
+        return windowed_sinc(x, radius, fd->tau > 0 ? fd->tau : 3);
     if (strcmp(fd->name, "gaussian") == 0)
         return gaussian(x, fd->sigma > 0 ? fd->sigma : 0.5f, radius);
     if (strcmp(fd->name, "mitchell") == 0)
@@ -103,12 +116,13 @@ static drt_status bind(const struct drt_effect_ctx *ctx, void **state, struct dr
     float rx = fd->xradius > 0 ? fd->xradius : 0.5f, ry = fd->yradius > 0 ? fd->yradius : 0.5f;
     if (strcmp(fd->name, "triangle") == 0) {
         s->kind = TRIANGLE;
-    } else if (strcmp(fd->name, "gaussian") == 0 || strcmp(fd->name, "mitchell") == 0) {
+    } else if (strcmp(fd->name, "gaussian") == 0 || strcmp(fd->name, "mitchell") == 0 ||
+               strcmp(fd->name, "sinc") == 0) {
         s->kind = TABULATED;
         tabulate(&s->x, fd, rx);
         tabulate(&s->y, fd, ry);
     } else {
-        s->kind = BOX; /* box, and any filter drt does not know (the parser warned) */
+        s->kind = BOX; /* the parser accepts no other name */
     }
     s->x.radius = rx;
     s->y.radius = ry;

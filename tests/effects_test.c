@@ -661,7 +661,7 @@ static struct drt_scene *edge_scene(const char *filter)
 }
 
 /* pbrt-v4's 1D filter shapes (the 2D filters are their products). */
-enum filt { F_BOX, F_TRI, F_GAUSS, F_MITCHELL };
+enum filt { F_BOX, F_TRI, F_GAUSS, F_MITCHELL, F_SINC };
 static double filter1(enum filt f, double x, double r)
 {
     switch (f) {
@@ -679,6 +679,11 @@ static double filter1(enum filt f, double x, double r)
             return ((-B - 6 * C) * t * t * t + (6 * B + 30 * C) * t * t + (-12 * B - 48 * C) * t + (8 * B + 24 * C)) /
                    6;
         return 0;
+    }
+    case F_SINC: {
+        /* pbrt-v4's LanczosSincFilter: sinc(x) sinc(x / tau), tau 3, zero past r */
+        double tau = 3, a = M_PI * x, b = M_PI * x / tau;
+        return fabs(x) > r ? 0 : (fabs(a) < 1e-9 ? 1 : sin(a) / a) * (fabs(b) < 1e-9 ? 1 : sin(b) / b);
     }
     }
     return 0;
@@ -738,7 +743,7 @@ static void check_edge(const char *filter, enum filt f, double r, int spp, int s
                 cr_expect_eq(m, EDGE_L, "%s: inside pixel (%d,%d) %g", filter, i, j, m);
                 continue;
             }
-            if ((fxv == 0 || fyv == 0) && f != F_MITCHELL) {
+            if ((fxv == 0 || fyv == 0) && f != F_MITCHELL && f != F_SINC) {
                 cr_expect_eq(m, 0, "%s: outside pixel (%d,%d) %g", filter, i, j, m);
                 continue;
             }
@@ -777,6 +782,15 @@ Test(effects, aa_mitchell_edge)
 {
     /* pbrt-v4's mitchell, radius 2, B = C = 1/3: negative lobes, +-1 weights */
     check_edge("PixelFilter \"mitchell\"", F_MITCHELL, 2, 1024, 8);
+}
+
+Test(effects, aa_sinc_edge)
+{
+    /* pbrt-v4's Lanczos-windowed sinc, radius 4, tau 3: negative lobes, +-1
+     * weights.  Its negative lobes are heavier than mitchell's (the mean
+     * weight is ~0.45), so 4096 spp: at 1024 one pixel of 256 lay at 4 sigma
+     * (worst error 0.034 then, 0.010 at 4096: it falls as 1/sqrt(N), no bias). */
+    check_edge("PixelFilter \"sinc\"", F_SINC, 4, 4096, 8);
 }
 
 Test(effects, aa_off_samples_pixel_centres)

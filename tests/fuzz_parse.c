@@ -1,6 +1,6 @@
 /* fuzz_parse.c: a libFuzzer target for the scene parser (core/parse.c).
  *
- * Each input is a scene: it is handed to drt_scene_load_string() under the
+ * Each input is a scene: it is handed to drt_scene_parse_string() under the
  * name "fuzz.pbrt" and the result destroyed.  The target then checks the
  * parser's contract (core/scene.h) and traps when it is broken, so that
  * libFuzzer records the input like any other crash:
@@ -653,7 +653,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     struct drt_diag d;
     memset(&d, 0, sizeof d);
     struct drt_scene *s = NULL;
-    drt_status st = drt_scene_load_string(text, "fuzz.pbrt", &s, &d);
+    drt_status st = drt_scene_parse_string(text, "fuzz.pbrt", &s, &d);
     if (st == DRT_OK) {
         FUZZ_CHECK(s != NULL, "DRT_OK without a scene");
         check_scene(s);

@@ -115,8 +115,9 @@ Test(parse, empty_string_loads_with_defaults)
     cr_assert_str_eq(s->sampler.name, "zsobol");
     cr_assert_eq(s->sampler.spp, 16);
     cr_assert(!s->sampler.given);
-    cr_assert_str_eq(s->filter.name, "box");
-    cr_assert_float_eq(s->filter.xradius, 0.5f, 0);
+    cr_assert_str_eq(s->filter.name, "gaussian"); /* pbrt-v4's default */
+    cr_assert_float_eq(s->filter.xradius, 1.5f, 0);
+    cr_assert_float_eq(s->filter.sigma, 0.5f, 0);
     cr_assert(!s->filter.given);
     cr_assert_eq(s->integrator.maxdepth, 5);
     cr_assert(!s->integrator.given);

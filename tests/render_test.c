@@ -288,6 +288,41 @@ Test(render, mirror_reads_kr_times_emission)
     drt_scene_destroy(s);
 }
 
+/* Whitted (no effects) under a uniform environment: a rough conductor is
+ * collapsed to its mirror direction, and that ray must see the sky as a
+ * smooth conductor's does (direct() gives the environment only to diffuse
+ * lobes).  Both equal F L; F at normal incidence is the "reflectance"
+ * (pbrt-v4 derives eta = 1, k = 2 sqrt(r) / sqrt(1 - r) from it), and the
+ * view is within 11 degrees of normal, where F stays within 1% of it. */
+Test(render, collapsed_rough_lobe_sees_the_environment)
+{
+    const double R[3] = {0.8, 0.5, 0.25}, L[3] = {2, 3, 4};
+    struct drt_image img[2];
+    for (int k = 0; k < 2; k++) {
+        char scene[1024];
+        snprintf(scene, sizeof scene,
+                 "LookAt 0 0 4  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [20]\n"
+                 "Film \"rgb\" \"integer xresolution\" [8] \"integer yresolution\" [8]\n"
+                 "WorldBegin\nLightSource \"infinite\" \"rgb L\" [%g %g %g]\n"
+                 "Material \"conductor\" \"rgb reflectance\" [%g %g %g] \"float roughness\" [%g]\n" GROUND,
+                 L[0], L[1], L[2], R[0], R[1], R[2], k ? 0.05 : 0.0);
+        struct drt_scene *s = load(scene);
+        render(s, 0, 1, 1, NULL, &img[k]);
+        drt_scene_destroy(s);
+    }
+    for (int j = 0; j < 8; j++)
+        for (int i = 0; i < 8; i++)
+            for (int c = 0; c < 3; c++) {
+                double smooth = px(&img[0], i, j)[c], rough = px(&img[1], i, j)[c];
+                cr_expect(fabs(smooth - R[c] * L[c]) < 0.01 * R[c] * L[c], "smooth (%d,%d) ch %d: %.6g, want %.6g", i,
+                          j, c, smooth, R[c] * L[c]);
+                cr_expect(fabs(rough - smooth) < 1e-5 * smooth, "rough (%d,%d) ch %d: %.7g, smooth %.7g", i, j, c,
+                          rough, smooth);
+            }
+    drt_image_free(&img[0]);
+    drt_image_free(&img[1]);
+}
+
 Test(render, glass_slab_transmits_fresnel_squared)
 {
     /* A slab 0 <= z <= 1 of eta 1.5 (faces wound outward) over a one-sided

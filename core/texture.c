@@ -1,0 +1,163 @@
+/* texture.c: loading a scene with its texture images, and image lookups.
+ *
+ * drt_scene_load = drt_scene_parse (core/parse.c, which reads no image)
+ * followed by drt_scene_load_textures: every imagemap texture's file is
+ * read through OpenImageIO (core/imageio.h), reduced to RGB (grey is
+ * copied to all three channels, alpha dropped) and, when the file stores
+ * integers (PNG, JPEG, 8/16-bit TIFF), decoded from its "encoding" to
+ * linear through OpenColorIO (core/color.h).  Float files (EXR, HDR) are
+ * linear already and never decoded, as in pbrt-v4.
+ *
+ * The lookup is pbrt-v4's SpectrumImageTexture with uv mapping and no
+ * MIP-map: st = (u * uscale + udelta, v * vscale + vdelta), the image is
+ * addressed at (s, 1 - t) with row 0 at the top, and read by bilinear
+ * interpolation of the four texels around it (texel centres at half-integer
+ * coordinates) or, with filter "point", the texel it falls in; the wrap mode
+ * says what lies outside [0, 1)^2.  The result is scale * value, then
+ * 1 - that when invert, clamped at 0. */
+#include "texture.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "color.h"
+#include "imageio.h"
+
+static drt_status load_image(struct drt_texture *t, struct drt_diag *d)
+{
+    float *raw = NULL;
+    int w, h, nch, is_float = 0;
+    struct drt_diag e = {0};
+    drt_status st = drt_image_read_ex(t->filename, &raw, &w, &h, &nch, NULL, &is_float, &e);
+    if (st != DRT_OK)
+        return drt_diag_set(d, st, t->loc.file, t->loc.line, t->loc.col, "texture \"%s\": %s", t->name, e.msg);
+    size_t n = (size_t)w * (size_t)h;
+    float *px = malloc(n * 3 * sizeof *px + 1);
+    if (!px) {
+        free(raw);
+        return drt_diag_set(d, DRT_ERR_NOMEM, t->loc.file, t->loc.line, t->loc.col,
+                            "texture \"%s\": out of memory for a %dx%d image", t->name, w, h);
+    }
+    for (size_t i = 0; i < n; i++)
+        for (int c = 0; c < 3; c++)
+            px[3 * i + (size_t)c] = raw[i * (size_t)nch + (size_t)(nch >= 3 ? c : 0)];
+    free(raw);
+    if (!is_float && (st = drt_color_decode(px, n, 3, t->encoding, &e)) != DRT_OK) {
+        free(px);
+        return drt_diag_set(d, st, t->loc.file, t->loc.line, t->loc.col, "texture \"%s\": %s", t->name, e.msg);
+    }
+    for (size_t i = 0; i < 3 * n; i++)
+        if (!isfinite(px[i])) {
+            free(px);
+            return drt_diag_set(d, DRT_ERR_SCENE, t->loc.file, t->loc.line, t->loc.col,
+                                "texture \"%s\": image '%s' has a non-finite value at pixel (%zu, %zu)", t->name,
+                                t->filename, i / 3 % (size_t)w, i / 3 / (size_t)w);
+        }
+    t->px = px;
+    t->w = w;
+    t->h = h;
+    return DRT_OK;
+}
+
+drt_status drt_scene_load_textures(struct drt_scene *s, struct drt_diag *d)
+{
+    for (int i = 0; i < s->ntextures; i++) {
+        struct drt_texture *t = &s->textures[i];
+        if (t->kind != DRT_TEX_IMAGEMAP || t->px)
+            continue;
+        drt_status st = load_image(t, d);
+        if (st != DRT_OK)
+            return st;
+    }
+    return DRT_OK;
+}
+
+static drt_status finish_load(drt_status st, struct drt_scene **out, struct drt_diag *d)
+{
+    if (st != DRT_OK)
+        return st;
+    if ((st = drt_scene_load_textures(*out, d)) != DRT_OK) {
+        drt_scene_destroy(*out);
+        *out = NULL;
+    }
+    return st;
+}
+
+drt_status drt_scene_load(const char *path, struct drt_scene **out, struct drt_diag *d)
+{
+    return finish_load(drt_scene_parse(path, out, d), out, d);
+}
+
+drt_status drt_scene_load_string(const char *text, const char *name, struct drt_scene **out, struct drt_diag *d)
+{
+    return finish_load(drt_scene_parse_string(text, name, out, d), out, d);
+}
+
+/* ---- lookups ---- */
+
+/* Texel (x, y) under the wrap mode; false for black outside the image. */
+static bool texel(const struct drt_texture *t, long x, long y, drt_rgb *out)
+{
+    switch (t->wrap) {
+    case DRT_WRAP_REPEAT:
+        x %= t->w;
+        y %= t->h;
+        x += x < 0 ? t->w : 0;
+        y += y < 0 ? t->h : 0;
+        break;
+    case DRT_WRAP_CLAMP:
+        x = x < 0 ? 0 : x >= t->w ? t->w - 1 : x;
+        y = y < 0 ? 0 : y >= t->h ? t->h - 1 : y;
+        break;
+    case DRT_WRAP_BLACK:
+        if (x < 0 || y < 0 || x >= t->w || y >= t->h)
+            return false;
+        break;
+    }
+    const float *p = &t->px[3 * ((size_t)y * (size_t)t->w + (size_t)x)];
+    *out = drt_rgb_make(p[0], p[1], p[2]);
+    return true;
+}
+
+static drt_rgb texel_or_black(const struct drt_texture *t, long x, long y)
+{
+    drt_rgb c;
+    return texel(t, x, y, &c) ? c : drt_rgb_all(0);
+}
+
+/* A coordinate in texels, kept where long arithmetic is exact: repeat
+ * folds it into one period (floor keeps texel parity), the others clamp it
+ * just outside the image. */
+static double fold(double x, int n, enum drt_tex_wrap wrap)
+{
+    if (!isfinite(x))
+        return 0;
+    if (wrap == DRT_WRAP_REPEAT)
+        return x - floor(x / n) * n;
+    return x < -2 ? -2 : x > n + 2.0 ? n + 2.0 : x;
+}
+
+drt_rgb drt_texture_image_eval(const struct drt_texture *t, drt_vec2 uv)
+{
+    if (!t->px)
+        return t->value;
+    double s = (double)uv.x * t->uscale + t->udelta, tt = (double)uv.y * t->vscale + t->vdelta;
+    double x = fold(s * t->w, t->w, t->wrap), y = fold((1 - tt) * t->h, t->h, t->wrap);
+    drt_rgb c;
+    if (t->nearest) {
+        c = texel_or_black(t, (long)floor(x), (long)floor(y));
+    } else {
+        double xs = x - 0.5, ys = y - 0.5, x0 = floor(xs), y0 = floor(ys);
+        float fx = (float)(xs - x0), fy = (float)(ys - y0);
+        long xi = (long)x0, yi = (long)y0;
+        drt_rgb c00 = texel_or_black(t, xi, yi), c10 = texel_or_black(t, xi + 1, yi);
+        drt_rgb c01 = texel_or_black(t, xi, yi + 1), c11 = texel_or_black(t, xi + 1, yi + 1);
+        c = drt_rgb_add(drt_rgb_add(drt_rgb_scale(c00, (1 - fx) * (1 - fy)), drt_rgb_scale(c10, fx * (1 - fy))),
+                        drt_rgb_add(drt_rgb_scale(c01, (1 - fx) * fy), drt_rgb_scale(c11, fx * fy)));
+    }
+    c = drt_rgb_scale(c, t->scale);
+    if (t->invert)
+        c = drt_rgb_make(1 - c.r, 1 - c.g, 1 - c.b);
+    return drt_rgb_make(fmaxf(c.r, 0), fmaxf(c.g, 0), fmaxf(c.b, 0));
+}
