@@ -267,6 +267,9 @@ bad  "scene is a directory"          -                                  "directo
 bad  "empty file"                    $S/empty.pbrt                      "empty"                 $S/empty.pbrt --spp 1
 either "comment-only file"           $S/comment_only.pbrt               "empty"                 $S/comment_only.pbrt --spp 1
 either "WorldBegin only"             $S/world_only.pbrt                 "empty|nothing"         $S/world_only.pbrt --spp 1
+# ---- Textures ----
+bad  "imagemap file not an image"    $S/texture_not_image.pbrt:7        "notamesh.ply"          $S/texture_not_image.pbrt
+bad  "imagemap unknown wrap mode"    $S/texture_bad_wrap.pbrt:8         "wrap mode"             $S/texture_bad_wrap.pbrt
 # ---- Meshes ----
 bad  "missing plymesh file"          $S/missing_plymesh.pbrt:7          "no-such-mesh.ply"      $S/missing_plymesh.pbrt
 bad  "plymesh is a directory"        $S/plymesh_directory.pbrt:7        "directory"             $S/plymesh_directory.pbrt
