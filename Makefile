@@ -64,7 +64,7 @@ LIB_OBJS  := $(LIB_SRCS:%.c=$(BUILD)/%.o) $(CXXSRCS:%.cpp=$(BUILD)/%.o)
 MAIN_OBJ  := $(MAIN_SRC:%.c=$(BUILD)/%.o)
 TEST_OBJS := $(TEST_SRCS:%.c=$(BUILD)/%.o)
 
-.PHONY: all deps deps-gallery demo demo-run test check gallery test-gallery install clean
+.PHONY: all deps deps-gallery demo demo-run test check gallery test-gallery course test-course install clean
 .DEFAULT_GOAL := all
 
 all: drt
@@ -125,6 +125,7 @@ demo-run: drt
 test: deps
 	@$(MAKE) --no-print-directory check
 ifneq ($(SANITIZE),1)
+	@$(MAKE) --no-print-directory test-course
 	@$(MAKE) --no-print-directory test-gallery
 endif
 
@@ -133,7 +134,19 @@ check: $(BUILD)/drt $(BUILD)/drt_tests
 	$(BUILD)/drt_tests --jobs 2
 	@bash tests/cli_test.sh $(BUILD)/drt
 	@bash tests/badinput_test.sh $(BUILD)/drt
+	@sh tests/course_test.sh
 	@$(MAKE) --no-print-directory test-mpi
+
+# The course (docs/course/): `make course` renders its pictures into
+# docs/images/course; test-course runs every command of its pages into
+# $(BUILD)/course, so that a page whose command no longer works fails the tests.
+course: drt
+	sh docs/course.sh
+test-course: drt
+	@rm -rf $(BUILD)/course
+	@sh docs/course.sh $(BUILD)/course/images $(BUILD)/course/work >$(BUILD)/course.log 2>&1 || \
+	  { tail -n 30 $(BUILD)/course.log; echo "course: a command of docs/course/ failed (log: $(BUILD)/course.log)"; exit 1; }
+	@echo "course: every command of docs/course/ ran (pictures in $(BUILD)/course/images)"
 
 # The teaching gallery: docs/gallery/index.html and its pictures (a few minutes).
 gallery: drt

@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "texture.h"
 #include "transform.h"
 
 struct priv {
@@ -106,6 +107,71 @@ static drt_status build_area(const struct drt_scene *scene, const struct drt_are
     return DRT_OK;
 }
 
+/* The sampling density of an environment map: each pixel's mean channel,
+ * times sin(theta) on a lat-long map (its pixels' solid angle), and on a
+ * lat-long map the largest of its 3x3 neighbourhood, since the bilinear
+ * lookup spreads a pixel half a texel into its neighbours.  A map of one
+ * value keeps no density (uniform sampling is then exact).  False when out
+ * of memory. */
+static bool env_distribution(struct drt_light *l)
+{
+    int w = l->env_w, h = l->env_h;
+    size_t n = (size_t)w * (size_t)h;
+    bool constant = true;
+    for (size_t i = 1; i < n && constant; i++)
+        constant = memcmp(&l->env[3 * i], &l->env[0], 3 * sizeof(float)) == 0;
+    if (constant)
+        return true;
+    l->env_f = malloc(n * sizeof(float));
+    l->env_cond = malloc((size_t)h * ((size_t)w + 1) * sizeof(float));
+    l->env_marg = malloc(((size_t)h + 1) * sizeof(float));
+    if (!l->env_f || !l->env_cond || !l->env_marg)
+        return false;
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            float v = 0;
+            int r = l->latlong ? 1 : 0;
+            for (int dy = -r; dy <= r; dy++)
+                for (int dx = -r; dx <= r; dx++) {
+                    int yy = y + dy < 0 ? 0 : y + dy >= h ? h - 1 : y + dy, xx = ((x + dx) % w + w) % w;
+                    const float *p = &l->env[3 * ((size_t)yy * (size_t)w + (size_t)xx)];
+                    v = fmaxf(v, (p[0] + p[1] + p[2]) / 3);
+                }
+            if (l->latlong)
+                v *= sinf(DRT_PI * ((float)y + 0.5f) / (float)h);
+            l->env_f[(size_t)y * (size_t)w + (size_t)x] = v;
+        }
+    double total = 0;
+    l->env_marg[0] = 0;
+    for (int y = 0; y < h; y++) {
+        float *c = &l->env_cond[(size_t)y * ((size_t)w + 1)];
+        double row = 0;
+        c[0] = 0;
+        for (int x = 0; x < w; x++) {
+            row += l->env_f[(size_t)y * (size_t)w + (size_t)x];
+            c[x + 1] = (float)row;
+        }
+        for (int x = 1; x <= w; x++)
+            c[x] = row > 0 ? c[x] / (float)row : (float)x / (float)w;
+        c[w] = 1;
+        total += row;
+        l->env_marg[y + 1] = (float)total;
+    }
+    if (!(total > 0)) {
+        free(l->env_f), free(l->env_cond), free(l->env_marg);
+        l->env_f = l->env_cond = l->env_marg = NULL;
+        return true;
+    }
+    for (int y = 1; y <= h; y++)
+        l->env_marg[y] /= (float)total;
+    l->env_marg[h] = 1;
+    /* density on the unit square: f / (mean f) */
+    float k = (float)((double)n / total);
+    for (size_t i = 0; i < n; i++)
+        l->env_f[i] *= k;
+    return true;
+}
+
 drt_status drt_lights_create(const struct drt_scene *scene, struct drt_light_set *out, struct drt_diag *d)
 {
     memset(out, 0, sizeof *out);
@@ -146,7 +212,21 @@ drt_status drt_lights_create(const struct drt_scene *scene, struct drt_light_set
             l->cos_start = cosf((ld->coneangle - ld->conedelta) * DRT_PI / 180);
             break;
         case DRT_LIGHT_DISTANT: l->type = DRT_LT_DISTANT; break;
-        case DRT_LIGHT_INFINITE: l->type = DRT_LT_INFINITE; break;
+        case DRT_LIGHT_INFINITE:
+            l->type = DRT_LT_INFINITE;
+            if (ld->env) {
+                l->env = ld->env;
+                l->env_w = ld->env_w;
+                l->env_h = ld->env_h;
+                l->latlong = ld->latlong;
+                l->world_from_light = ld->world_from_light;
+                l->I = ld->env_mean;
+                if (!env_distribution(l)) {
+                    drt_lights_destroy(out);
+                    return drt_diag_set(d, DRT_ERR_NOMEM, "", 0, 0, "out of memory preparing an environment map");
+                }
+            }
+            break;
         }
     }
     size_t tri_off = 0, cdf_off = 0;
@@ -181,6 +261,11 @@ void drt_lights_destroy(struct drt_light_set *ls)
         free(pv->cdf);
         free(pv->tri_an);
         free(pv);
+    }
+    for (int i = 0; ls->lights && i < ls->nlights; i++) {
+        free(ls->lights[i].env_marg);
+        free(ls->lights[i].env_cond);
+        free(ls->lights[i].env_f);
     }
     free(ls->lights);
     free(ls->shape_light);
@@ -272,4 +357,96 @@ bool drt_light_sample_collapsed(const struct drt_light *l, drt_vec3 p, struct dr
     }
     }
     return false;
+}
+
+drt_rgb drt_light_env(const struct drt_light *l, drt_vec3 w)
+{
+    if (!l->env)
+        return l->I;
+    /* world to light space: the inverse of the light's CTM, on a direction */
+    const float(*m)[4] = l->world_from_light.inv;
+    drt_vec3 d = drt_v3(m[0][0] * w.x + m[0][1] * w.y + m[0][2] * w.z, m[1][0] * w.x + m[1][1] * w.y + m[1][2] * w.z,
+                        m[2][0] * w.x + m[2][1] * w.y + m[2][2] * w.z);
+    float len = drt_length(d);
+    if (!(len > 0) || !isfinite(len))
+        return drt_rgb_all(0);
+    return drt_envmap_lookup(l->env, l->env_w, l->env_h, l->latlong, drt_mul(d, 1 / len));
+}
+
+/* The bin of u in an n-bin CDF c (c[0] = 0, c[n] = 1) with a nonempty
+ * interval, and u's place inside it. */
+static int cdf_find(const float *c, int n, float u, float *t)
+{
+    int lo = 0, hi = n;
+    while (hi - lo > 1) {
+        int mid = (lo + hi) / 2;
+        if (c[mid] <= u)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    while (lo < n - 1 && !(c[lo + 1] > c[lo]))
+        lo++;
+    float span = c[lo + 1] - c[lo];
+    *t = span > 0 ? drt_clampf((u - c[lo]) / span, 0, DRT_ONE_MINUS_EPS) : 0.5f;
+    return lo;
+}
+
+/* Solid-angle pdf of light-space unit direction d under density f on the square. */
+static float env_pdf_light(const struct drt_light *l, drt_vec3 d)
+{
+    drt_vec2 st;
+    float jac;
+    if (l->latlong) {
+        float phi = atan2f(d.y, d.x);
+        phi = phi < 0 ? phi + 2 * DRT_PI : phi;
+        float theta = acosf(drt_clampf(d.z, -1, 1)), s = sinf(theta);
+        if (!(s > 0))
+            return 0;
+        st = drt_v2(phi / (2 * DRT_PI), theta / DRT_PI);
+        jac = 2 * DRT_PI * DRT_PI * s;
+    } else {
+        st = drt_equal_area_sphere_to_square(d);
+        jac = 4 * DRT_PI;
+    }
+    int x = (int)(st.x * (float)l->env_w), y = (int)(st.y * (float)l->env_h);
+    x = x < 0 ? 0 : x >= l->env_w ? l->env_w - 1 : x;
+    y = y < 0 ? 0 : y >= l->env_h ? l->env_h - 1 : y;
+    return l->env_f[(size_t)y * (size_t)l->env_w + (size_t)x] / jac;
+}
+
+drt_vec3 drt_light_env_sample(const struct drt_light *l, drt_vec2 u, float *pdf)
+{
+    if (!l->env_f) {
+        *pdf = 1 / (4 * DRT_PI);
+        return drt_sample_uniform_sphere(u);
+    }
+    float ty, tx;
+    int y = cdf_find(l->env_marg, l->env_h, u.x, &ty);
+    int x = cdf_find(&l->env_cond[(size_t)y * ((size_t)l->env_w + 1)], l->env_w, u.y, &tx);
+    drt_vec2 st = drt_v2(((float)x + tx) / (float)l->env_w, ((float)y + ty) / (float)l->env_h);
+    drt_vec3 dl = drt_envmap_dir(st, l->latlong);
+    *pdf = env_pdf_light(l, dl);
+    drt_vec3 w = drt_xform_vector(&l->world_from_light, dl);
+    float len = drt_length(w);
+    if (!(len > 0) || !isfinite(len)) {
+        *pdf = 0;
+        return drt_v3(0, 0, 1);
+    }
+    /* A rotation keeps solid angle; a scaled light transform would not (pbrt
+     * normalises the direction the same way and ignores that too). */
+    return drt_mul(w, 1 / len);
+}
+
+float drt_light_env_pdf(const struct drt_light *l, drt_vec3 w)
+{
+    if (!l->env_f)
+        return 1 / (4 * DRT_PI);
+    const float(*m)[4] = l->world_from_light.inv;
+    drt_vec3 d = drt_v3(m[0][0] * w.x + m[0][1] * w.y + m[0][2] * w.z, m[1][0] * w.x + m[1][1] * w.y + m[1][2] * w.z,
+                        m[2][0] * w.x + m[2][1] * w.y + m[2][2] * w.z);
+    float len = drt_length(d);
+    if (!(len > 0) || !isfinite(len))
+        return 0;
+    return env_pdf_light(l, drt_mul(d, 1 / len));
 }

@@ -146,6 +146,8 @@ void drt_scene_destroy(struct drt_scene *s)
     free(s->textures);
     free(s->shapes);
     free(s->area_lights);
+    for (int i = 0; i < s->nlights; ++i)
+        free(s->lights[i].env);
     free(s->lights);
     free(s->objects);
     free(s->instances);
@@ -2752,17 +2754,27 @@ static drt_status do_light(struct parser *P, const char *type, struct plist *pl,
         l.kind = DRT_LIGHT_INFINITE;
         TRY(p_color(P, pl, "L", U_ILLUM, drt_rgb_all(1), false, &L, NULL, &given));
         TRY(p_float(P, pl, "illuminance", -1, &E, NULL));
-        TRY(p_string(P, pl, "filename", NULL, &fn, NULL));
-        if (!fn)
-            TRY(p_string(P, pl, "mapname", NULL, &fn, NULL)); /* pbrt-v3 */
+        struct drt_loc floc = loc;
+        TRY(p_string(P, pl, "filename", NULL, &fn, &floc));
+        if (!fn) {
+            TRY(p_string(P, pl, "mapname", NULL, &fn, &floc)); /* pbrt-v3: a lat-long map */
+            l.latlong = fn != NULL;
+        }
         L = drt_rgb_mul(L, scale);
         if (fn && fn[0]) {
+            const char *path;
+            if (given)
+                return errf(P, DRT_ERR_SCENE, loc, "infinite light: give either \"L\" or an environment map, "
+                            "not both (pbrt-v4)");
+            TRY(resolve(P, fn, floc, &path));
+            if (!file_exists(path))
+                return errf(P, DRT_ERR_IO, floc, "cannot open environment map '%s': %s", path, strerror(ENOENT));
+            if (strlen(path) >= sizeof l.envmap)
+                return errf(P, DRT_ERR_SCENE, floc, "environment map file name is too long");
+            snprintf(l.envmap, sizeof l.envmap, "%s", path);
             l.has_envmap = true;
-            warnf(loc, "infinite light: environment map \"%s\" is not supported; drt renders a "
-                       "uniform environment of radiance L",
-                  fn);
-            if (E > 0)
-                warnf(loc, "infinite light: \"illuminance\" with an environment map is ignored");
+            l.illuminance = E > 0 ? E : 0;
+            l.world_from_light = P->gs.ctm[0];
         } else if (E > 0) {
             /* pbrt-v4: the illuminance of a uniform hemisphere of radiance L is pi L */
             L = drt_rgb_scale(L, (float)(E / pi));

@@ -181,15 +181,15 @@ static drt_rgb escaped(const struct ctx *c, const struct drt_ray *ray, const str
         if (l->type != DRT_LT_INFINITE)
             continue;
         if (org->count_emission || org->sees_env) {
-            L = drt_rgb_add(L, l->I);
+            L = drt_rgb_add(L, drt_light_env(l, ray->d));
         } else if (org->sampled) {
             if (c->light_fx >= 0) {
                 const struct drt_effect *fx = drt_effects[c->light_fx];
                 float pl = fx->light_pdf(c->state[c->light_fx], l, org->p, drt_normalize(ray->d), drt_v3(0, 0, 0),
                                          drt_v3(0, 0, 0));
-                L = drt_rgb_add(L, drt_rgb_scale(l->I, power_heuristic(org->pdf, pl)));
+                L = drt_rgb_add(L, drt_rgb_scale(drt_light_env(l, ray->d), power_heuristic(org->pdf, pl)));
             } else if (!org->from_diffuse) {
-                L = drt_rgb_add(L, l->I);
+                L = drt_rgb_add(L, drt_light_env(l, ray->d));
             }
         }
     }

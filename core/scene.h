@@ -181,7 +181,19 @@ struct drt_light_desc {
     drt_vec3 p;         /* point, spot: world position (from, through the CTM) */
     drt_vec3 dir;       /* spot: unit world axis from->to; distant: unit world direction the light travels (from->to) */
     float coneangle, conedelta; /* spot, degrees; default 30, 5 */
-    bool has_envmap;    /* infinite with "filename": not supported, L used */
+    /* infinite with an environment map ("filename", or pbrt-v3's "mapname"):
+     * I is then the "scale" colour, which multiplies the map. */
+    bool has_envmap;
+    char envmap[1024];  /* resolved file name */
+    bool latlong;       /* pbrt-v3 "mapname": equirectangular; else pbrt-v4's equal-area square */
+    float illuminance;  /* > 0: the map is scaled so the upper hemisphere (light +z) gives it */
+    struct drt_xform world_from_light; /* the CTM at the LightSource */
+    /* The map in linear RGB (row 0 on top), scale and illuminance applied,
+     * and its solid-angle mean radiance (Whitted's ambient term): filled by
+     * drt_scene_load_textures; env NULL until then. */
+    float *env;
+    int env_w, env_h;
+    drt_rgb env_mean;
     struct drt_loc loc;
 };
 

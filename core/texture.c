@@ -18,6 +18,7 @@
 #include "texture.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -60,6 +61,60 @@ static drt_status load_image(struct drt_texture *t, struct drt_diag *d)
     return DRT_OK;
 }
 
+/* An environment map: read as a texture is (8-bit files decoded as sRGB),
+ * checked for its layout, then scaled by the light's colour and, when
+ * "illuminance" is given, so that the upper hemisphere (light +z) gives
+ * that illuminance (pbrt-v4); its solid-angle mean is Whitted's ambient. */
+static drt_status load_envmap(struct drt_light_desc *l, struct drt_diag *d)
+{
+    struct drt_texture t;
+    memset(&t, 0, sizeof t);
+    snprintf(t.name, sizeof t.name, "environment map");
+    snprintf(t.filename, sizeof t.filename, "%s", l->envmap);
+    snprintf(t.encoding, sizeof t.encoding, "sRGB");
+    t.loc = l->loc;
+    drt_status st = load_image(&t, d);
+    if (st != DRT_OK)
+        return st;
+    if (!l->latlong && t.w != t.h) {
+        free(t.px);
+        return drt_diag_set(d, DRT_ERR_SCENE, l->loc.file, l->loc.line, l->loc.col,
+                            "environment map '%s' is %dx%d: pbrt-v4's equal-area maps are square (an "
+                            "equirectangular map is pbrt-v3's \"string mapname\")",
+                            l->envmap, t.w, t.h);
+    }
+    l->env = t.px;
+    l->env_w = t.w;
+    l->env_h = t.h;
+    /* Mean radiance and upper-hemisphere illuminance, by pixel solid angle. */
+    double mean[3] = {0, 0, 0}, wsum = 0, E = 0;
+    for (int y = 0; y < t.h; y++)
+        for (int x = 0; x < t.w; x++) {
+            drt_vec2 st2 = drt_v2(((float)x + 0.5f) / (float)t.w, ((float)y + 0.5f) / (float)t.h);
+            drt_vec3 w = drt_envmap_dir(st2, l->latlong);
+            double dw = l->latlong ? sin(DRT_PI * st2.y) : 1; /* up to a constant */
+            const float *p = &t.px[3 * ((size_t)y * (size_t)t.w + (size_t)x)];
+            for (int c = 0; c < 3; c++)
+                mean[c] += dw * p[c];
+            wsum += dw;
+            if (w.z > 0)
+                E += dw * w.z * (0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]);
+        }
+    E *= 4 * DRT_PI / wsum;
+    drt_rgb k = l->I;
+    if (l->illuminance > 0 && E > 0)
+        k = drt_rgb_scale(k, (float)(l->illuminance / E));
+    size_t n = (size_t)t.w * (size_t)t.h;
+    for (size_t i = 0; i < n; i++) {
+        l->env[3 * i] *= k.r;
+        l->env[3 * i + 1] *= k.g;
+        l->env[3 * i + 2] *= k.b;
+    }
+    l->env_mean = drt_rgb_make((float)(mean[0] / wsum) * k.r, (float)(mean[1] / wsum) * k.g,
+                               (float)(mean[2] / wsum) * k.b);
+    return DRT_OK;
+}
+
 drt_status drt_scene_load_textures(struct drt_scene *s, struct drt_diag *d)
 {
     for (int i = 0; i < s->ntextures; i++) {
@@ -67,6 +122,14 @@ drt_status drt_scene_load_textures(struct drt_scene *s, struct drt_diag *d)
         if (t->kind != DRT_TEX_IMAGEMAP || t->px)
             continue;
         drt_status st = load_image(t, d);
+        if (st != DRT_OK)
+            return st;
+    }
+    for (int i = 0; i < s->nlights; i++) {
+        struct drt_light_desc *l = &s->lights[i];
+        if (!l->has_envmap || l->env)
+            continue;
+        drt_status st = load_envmap(l, d);
         if (st != DRT_OK)
             return st;
     }
@@ -95,6 +158,75 @@ drt_status drt_scene_load_string(const char *text, const char *name, struct drt_
 }
 
 /* ---- lookups ---- */
+
+/* Clarberg 2008, "Fast equal-area mapping of the (hemi)sphere using SIMD",
+ * as pbrt-v4's EqualAreaSquareToSphere / EqualAreaSphereToSquare: the
+ * square [0,1]^2 folded onto the octahedron, with equal areas kept. */
+drt_vec3 drt_equal_area_square_to_sphere(drt_vec2 p)
+{
+    float u = 2 * p.x - 1, v = 2 * p.y - 1, up = fabsf(u), vp = fabsf(v);
+    float sd = 1 - (up + vp), r = 1 - fabsf(sd);
+    float phi = (r == 0 ? 1 : (vp - up) / r + 1) * (DRT_PI / 4);
+    float z = copysignf(1 - r * r, sd);
+    float s = r * sqrtf(fmaxf(0, 2 - r * r));
+    return drt_v3(copysignf(cosf(phi), u) * s, copysignf(sinf(phi), v) * s, z);
+}
+
+drt_vec2 drt_equal_area_sphere_to_square(drt_vec3 d)
+{
+    float x = fabsf(d.x), y = fabsf(d.y), z = fabsf(d.z);
+    float r = sqrtf(fmaxf(0, 1 - z));
+    float a = fmaxf(x, y), b = fminf(x, y);
+    b = a == 0 ? 0 : b / a;
+    float phi = atanf(b) * (2 / DRT_PI);
+    if (x < y)
+        phi = 1 - phi;
+    float v = phi * r, u = r - v;
+    if (d.z < 0) {
+        float t = u;
+        u = 1 - v;
+        v = 1 - t;
+    }
+    return drt_v2(0.5f * (copysignf(u, d.x) + 1), 0.5f * (copysignf(v, d.y) + 1));
+}
+
+/* pbrt-v3's lat-long map: s = phi / 2pi, t = theta / pi (t = 0 is +z, the top row). */
+drt_vec3 drt_envmap_dir(drt_vec2 st, bool latlong)
+{
+    if (!latlong)
+        return drt_equal_area_square_to_sphere(st);
+    float phi = 2 * DRT_PI * st.x, theta = DRT_PI * st.y;
+    return drt_v3(sinf(theta) * cosf(phi), sinf(theta) * sinf(phi), cosf(theta));
+}
+
+drt_rgb drt_envmap_lookup(const float *env, int w, int h, bool latlong, drt_vec3 d)
+{
+    if (!latlong) {
+        /* pbrt-v4: the nearest pixel of the square */
+        drt_vec2 st = drt_equal_area_sphere_to_square(d);
+        int x = (int)(st.x * (float)w), y = (int)(st.y * (float)h);
+        x = x < 0 ? 0 : x >= w ? w - 1 : x;
+        y = y < 0 ? 0 : y >= h ? h - 1 : y;
+        const float *p = &env[3 * ((size_t)y * (size_t)w + (size_t)x)];
+        return drt_rgb_make(p[0], p[1], p[2]);
+    }
+    /* pbrt-v3: bilinear, repeating in phi, clamped in theta */
+    float phi = atan2f(d.y, d.x);
+    phi = phi < 0 ? phi + 2 * DRT_PI : phi;
+    float theta = acosf(fmaxf(-1, fminf(1, d.z)));
+    float xs = phi / (2 * DRT_PI) * (float)w - 0.5f, ys = theta / DRT_PI * (float)h - 0.5f;
+    float x0 = floorf(xs), y0 = floorf(ys), fx = xs - x0, fy = ys - y0;
+    drt_rgb c = drt_rgb_all(0);
+    for (int k = 0; k < 4; k++) {
+        long x = (long)x0 + (k & 1), y = (long)y0 + (k >> 1);
+        x = ((x % w) + w) % w;
+        y = y < 0 ? 0 : y >= h ? h - 1 : y;
+        const float *p = &env[3 * ((size_t)y * (size_t)w + (size_t)x)];
+        float wk = ((k & 1) ? fx : 1 - fx) * ((k >> 1) ? fy : 1 - fy);
+        c = drt_rgb_add(c, drt_rgb_scale(drt_rgb_make(p[0], p[1], p[2]), wk));
+    }
+    return c;
+}
 
 /* Texel (x, y) under the wrap mode; false for black outside the image. */
 static bool texel(const struct drt_texture *t, long x, long y, drt_rgb *out)

@@ -6,7 +6,9 @@
  *   - disks: Shirley-Chiu concentric map, pdf 1/A;
  *   - spheres: uniform in the cone the sphere subtends (pbrt-v4
  *     Sphere::Sample), and uniform by area from inside;
- *   - uniform infinite lights: a uniform direction on the sphere.
+ *   - infinite lights: a direction by the environment map's luminance
+ *     (core/light.c: a 2D piecewise-constant density over its pixels), or
+ *     uniform on the sphere for a uniform light.
  * Area pdfs are converted to solid angle, dist^2 / (|cos| A), as the core
  * weighs light samples against scatter samples in solid angle. */
 #include <math.h>
@@ -55,13 +57,12 @@ static bool light(const void *state, const float *u, const struct drt_light *l, 
     (void)state;
     (void)n;
     if (l->type == DRT_LT_INFINITE) {
-        out->wi = drt_sample_uniform_sphere(drt_v2(u[0], u[1]));
+        out->wi = drt_light_env_sample(l, drt_v2(u[0], u[1]), &out->pdf);
         out->dist = INFINITY;
-        out->pdf = 1 / (4 * DRT_PI);
         out->delta = false;
-        out->Li = l->I;
+        out->Li = drt_light_env(l, out->wi);
         out->p = drt_v3(0, 0, 0);
-        return true;
+        return out->pdf > 0;
     }
     if (l->type != DRT_LT_AREA || l->area <= 0)
         return false;
@@ -126,9 +127,8 @@ static bool light(const void *state, const float *u, const struct drt_light *l, 
 static float light_pdf(const void *state, const struct drt_light *l, drt_vec3 p, drt_vec3 wi, drt_vec3 q, drt_vec3 nq)
 {
     (void)state;
-    (void)wi;
     if (l->type == DRT_LT_INFINITE)
-        return 1 / (4 * DRT_PI);
+        return drt_light_env_pdf(l, drt_normalize(wi));
     if (l->type != DRT_LT_AREA || l->area <= 0)
         return 0;
     if (l->emitter == DRT_EMIT_SPHERE) {

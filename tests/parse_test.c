@@ -884,7 +884,7 @@ Test(parse, lights)
         "LightSource \"point\" \"float power\" 100\n"
         "LightSource \"point\" \"blackbody I\" 4000\n"
         "LightSource \"distant\" \"point3 from\" [0 0 0] \"point3 to\" [1 -1 0] \"rgb L\" [3 3 3]\n"
-        "LightSource \"infinite\" \"string filename\" \"sky.exr\" \"float scale\" 0.5\n"
+        "LightSource \"infinite\" \"string filename\" \"tests/data/sky.exr\" \"float scale\" 0.5\n"
         "LightSource \"infinite\" \"float illuminance\" 10\n"
         "LightSource \"goniometric\"\n");
     cr_assert_eq(s->nlights, 6);
@@ -903,7 +903,10 @@ Test(parse, lights)
     cr_assert_eq(l[4].kind, DRT_LIGHT_INFINITE);
     cr_assert(l[4].has_envmap);
     near_rgb(l[4].I, 0.5f, 0.5f, 0.5f, 0);
-    cr_assert(strstr(warnings, "uniform environment"), "%s", warnings);
+    /* the 8x8 map of ones, times the scale */
+    cr_assert_not_null(l[4].env);
+    cr_assert_eq(l[4].env_w, 8);
+    near_rgb(l[4].env_mean, 0.5f, 0.5f, 0.5f, 1e-6f);
     near_rgb(l[5].I, 10 / DRT_PI, 10 / DRT_PI, 10 / DRT_PI, 1e-5f);
     cr_assert(strstr(warnings, "\"goniometric\" is not supported"), "%s", warnings);
     drt_scene_destroy(s);

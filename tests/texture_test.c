@@ -16,10 +16,13 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
 #include "../core/imageio.h"
+#include "../core/light.h"
+#include "../effects/effect.h"
 #include "../core/render.h"
 #include "../core/texture.h"
 
@@ -193,4 +196,227 @@ Test(texture, unreadable_image_is_an_error_at_the_directive)
     cr_expect_eq(d.col, 3);
     cr_expect(strstr(d.msg, "drt_texture_bad.png") != NULL, "%s", d.msg);
     remove("/tmp/drt_texture_bad.png");
+}
+
+/* ---- environment maps ---- */
+
+/* pbrt-v4's equal-area square: its centre is +z, its corners -z, the
+ * middle of its right and top edges +x and +y; the map and its inverse
+ * agree, and it keeps areas: uniform points of the square give directions
+ * whose z is uniform on [-1, 1] (Archimedes), so mean 0 and variance 1/3
+ * (65536 points on a grid: the grid's error is far below the 1e-3 used). */
+Test(texture, equal_area_square_is_pbrts)
+{
+    struct {
+        float u, v, x, y, z;
+    } pts[] = {{0.5f, 0.5f, 0, 0, 1}, {0, 0, 0, 0, -1}, {1, 1, 0, 0, -1}, {1, 0.5f, 1, 0, 0}, {0.5f, 1, 0, 1, 0},
+               {0, 0.5f, -1, 0, 0}, {0.5f, 0, 0, -1, 0}};
+    for (size_t i = 0; i < sizeof pts / sizeof pts[0]; i++) {
+        drt_vec3 d = drt_equal_area_square_to_sphere(drt_v2(pts[i].u, pts[i].v));
+        cr_expect(fabsf(d.x - pts[i].x) < 1e-6f && fabsf(d.y - pts[i].y) < 1e-6f && fabsf(d.z - pts[i].z) < 1e-6f,
+                  "(%g, %g) -> (%g %g %g)", (double)pts[i].u, (double)pts[i].v, (double)d.x, (double)d.y, (double)d.z);
+    }
+    double m = 0, m2 = 0, worst = 0;
+    const int n = 256;
+    for (int j = 0; j < n; j++)
+        for (int i = 0; i < n; i++) {
+            drt_vec2 p = drt_v2((i + 0.5f) / n, (j + 0.5f) / n);
+            drt_vec3 d = drt_equal_area_square_to_sphere(p);
+            drt_vec2 q = drt_equal_area_sphere_to_square(d);
+            worst = fmax(worst, fmax(fabs(q.x - p.x), fabs(q.y - p.y)));
+            cr_assert(fabsf(drt_length(d) - 1) < 1e-5f);
+            m += d.z;
+            m2 += (double)d.z * d.z;
+        }
+    m /= n * n;
+    m2 /= n * n;
+    cr_expect(worst < 1e-5, "round trip error %g", worst);
+    cr_expect(fabs(m) < 1e-3 && fabs(m2 - 1.0 / 3) < 1e-3, "z mean %g, mean square %g (want 0, 1/3)", m, m2);
+}
+
+/* An equal-area map, n x n, of radiance 1 where the light-space direction
+ * has z > 0 and 0 below. */
+static void write_half_sky(const char *path, int n)
+{
+    float *px = malloc((size_t)n * n * 3 * sizeof *px);
+    cr_assert_not_null(px);
+    for (int j = 0; j < n; j++)
+        for (int i = 0; i < n; i++) {
+            drt_vec3 d = drt_equal_area_square_to_sphere(drt_v2((i + 0.5f) / n, (j + 0.5f) / n));
+            for (int c = 0; c < 3; c++)
+                px[3 * ((size_t)j * n + i) + c] = d.z > 0 ? 1.0f : 0.0f;
+        }
+    write_image(path, px, n, n);
+    free(px);
+}
+
+/* A Lambertian floor (z = 0, facing +z, albedo rho) under the sky, seen
+ * from above, direct light only (area on: the environment sampled by
+ * direction): radiance rho E / pi.  A bright upper hemisphere of radiance 1
+ * gives E = pi, so rho; turned upside down (Rotate 180 about x) it gives 0;
+ * with "illuminance" E it gives rho E / pi.  Tolerance 2% of rho: 8x8
+ * pixels x 1024 sobol samples of a uniform-direction estimator (standard
+ * deviation ~1.3 rho per sample, ~0.2% on the mean), plus the map's
+ * staircase at the horizon, where the cosine is small. */
+static double floor_under(const char *light_prefix, const char *light_params)
+{
+    char text[2048];
+    snprintf(text, sizeof text,
+             "LookAt 0 0 5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [20]\n"
+             "Film \"rgb\" \"integer xresolution\" [8] \"integer yresolution\" [8]\n"
+             "Integrator \"path\" \"integer maxdepth\" [1]\n"
+             "WorldBegin\nAttributeBegin\n%s\nLightSource \"infinite\" \"string filename\" "
+             "\"/tmp/drt_texture_sky.exr\" %s\nAttributeEnd\n"
+             "Material \"diffuse\" \"rgb reflectance\" [0.5 0.5 0.5]\n"
+             "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-50 -50 0  50 -50 0  50 50 0  -50 50 0]\n",
+             light_prefix, light_params);
+    struct drt_scene *s = NULL;
+    struct drt_diag d = {0};
+    cr_assert_eq(drt_scene_load_string(text, "texture_test", &s, &d), DRT_OK, "%s", d.msg);
+    struct drt_render_opts o;
+    drt_render_opts_default(&o);
+    for (int i = 0; drt_effects[i]; i++)
+        if (!strcmp(drt_effects[i]->name, "area"))
+            o.effects |= 1ull << i;
+    o.spp = 1024;
+    o.seed = 5;
+    o.sampler = drt_sampler_find("sobol");
+    struct drt_image img;
+    struct drt_render_stats st;
+    cr_assert_eq(drt_render(s, &o, &img, &st, &d), DRT_OK, "%s", d.msg);
+    double mean = 0;
+    for (int i = 0; i < 64 * 3; i++)
+        mean += img.px[i];
+    drt_image_free(&img);
+    drt_scene_destroy(s);
+    return mean / (64 * 3);
+}
+
+Test(texture, environment_map_lights_a_floor)
+{
+    write_half_sky("/tmp/drt_texture_sky.exr", 64);
+    const double rho = 0.5;
+    double up = floor_under("", ""), down = floor_under("Rotate 180 1 0 0", "");
+    double lit = floor_under("", "\"float illuminance\" 2");
+    cr_log_info("floor under the half sky: up %.5f, down %.5f, illuminance 2: %.5f", up, down, lit);
+    cr_expect(fabs(up - rho) < 0.02 * rho, "sky up: %.5f, want rho = %g", up, rho);
+    cr_expect(fabs(down) < 0.02 * rho, "sky turned down: %.5f, want 0", down);
+    cr_expect(fabs(lit - rho * 2 / DRT_PI) < 0.02 * rho, "illuminance 2: %.5f, want %.5f", lit, rho * 2 / DRT_PI);
+    remove("/tmp/drt_texture_sky.exr");
+}
+
+/* A map of one colour is the uniform infinite light of that radiance: the
+ * same image, bit for bit, with every effect on. */
+Test(texture, constant_environment_map_is_the_uniform_light)
+{
+    float px[4 * 4 * 3];
+    for (int i = 0; i < 48; i++)
+        px[i] = i % 3 == 0 ? 0.25f : i % 3 == 1 ? 0.5f : 0.75f;
+    write_image("/tmp/drt_texture_const.exr", px, 4, 4);
+    const char *lights[2] = {"LightSource \"infinite\" \"string filename\" \"/tmp/drt_texture_const.exr\"",
+                             "LightSource \"infinite\" \"rgb L\" [0.25 0.5 0.75]"};
+    struct drt_image img[2];
+    for (int k = 0; k < 2; k++) {
+        char text[1024];
+        snprintf(text, sizeof text,
+                 "LookAt 0 1 -4  0 0.5 0  0 1 0\nCamera \"perspective\" \"float fov\" [45]\n"
+                 "Film \"rgb\" \"integer xresolution\" [16] \"integer yresolution\" [12]\n"
+                 "WorldBegin\n%s\nMaterial \"conductor\" \"float roughness\" 0.2\nShape \"sphere\" \"float radius\" 0.5\n"
+                 "Material \"diffuse\"\n"
+                 "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-5 -0.5 -5  -5 -0.5 5  5 -0.5 5  5 -0.5 -5]\n",
+                 lights[k]);
+        struct drt_scene *s = NULL;
+        struct drt_diag d = {0};
+        cr_assert_eq(drt_scene_load_string(text, "texture_test", &s, &d), DRT_OK, "%s", d.msg);
+        struct drt_render_opts o;
+        drt_render_opts_default(&o);
+        o.effects = drt_render_wanted_effects(s);
+        o.spp = 4;
+        struct drt_render_stats st;
+        cr_assert_eq(drt_render(s, &o, &img[k], &st, &d), DRT_OK, "%s", d.msg);
+        drt_scene_destroy(s);
+    }
+    cr_expect(memcmp(img[0].px, img[1].px, 16 * 12 * 3 * sizeof(float)) == 0, "map and uniform light differ");
+    drt_image_free(&img[0]);
+    drt_image_free(&img[1]);
+    remove("/tmp/drt_texture_const.exr");
+}
+
+/* An equal-area map, n x n, of radiance 0.1 with a "sun": the 3x3 pixels
+ * around pixel (sx, sy) at 1000. */
+static void write_sun_sky(const char *path, int n, int sx, int sy, double *mean, double *E_up)
+{
+    float *px = malloc((size_t)n * n * 3 * sizeof *px);
+    cr_assert_not_null(px);
+    *mean = 0;
+    *E_up = 0;
+    for (int j = 0; j < n; j++)
+        for (int i = 0; i < n; i++) {
+            float v = abs(i - sx) <= 1 && abs(j - sy) <= 1 ? 1000.0f : 0.1f;
+            for (int c = 0; c < 3; c++)
+                px[3 * ((size_t)j * n + i) + c] = v;
+            *mean += v;
+            /* the pixel's irradiance on a +z-facing point: L cos(theta) dw at its centre */
+            drt_vec3 d = drt_equal_area_square_to_sphere(drt_v2((i + 0.5f) / n, (j + 0.5f) / n));
+            if (d.z > 0)
+                *E_up += v * d.z * 4 * M_PI / ((double)n * n);
+        }
+    *mean /= (double)n * n;
+    write_image(path, px, n, n);
+    free(px);
+}
+
+/* Importance sampling of a map by its luminance: a sampled direction's pdf
+ * is what drt_light_env_pdf says for it, and for a grey map L / pdf is the
+ * same for every sample, 4 pi times the map's mean (the integral of L over
+ * the sphere): exact, whatever the sun. */
+Test(texture, environment_map_is_sampled_by_its_luminance)
+{
+    double mean, E;
+    write_sun_sky("/tmp/drt_texture_sun.exr", 32, 20, 9, &mean, &E);
+    struct drt_scene *s = NULL;
+    struct drt_diag d = {0};
+    cr_assert_eq(drt_scene_load_string("WorldBegin\nRotate 30 1 1 0\nLightSource \"infinite\" \"string filename\" "
+                                       "\"/tmp/drt_texture_sun.exr\"\n",
+                                       "texture_test", &s, &d),
+                 DRT_OK, "%s", d.msg);
+    struct drt_light_set ls;
+    cr_assert_eq(drt_lights_create(s, &ls, &d), DRT_OK, "%s", d.msg);
+    const struct drt_light *l = &ls.lights[0];
+    cr_assert_not_null(l->env_f, "a map with a sun has a sampling density");
+    double worst = 0;
+    int in_sun = 0;
+    const int n = 4096;
+    for (int k = 0; k < n; k++) {
+        drt_vec2 u = drt_v2((k + 0.5f) / n, (float)fmod(k * 0.6180339887, 1.0));
+        float pdf;
+        drt_vec3 w = drt_light_env_sample(l, u, &pdf);
+        cr_assert(pdf > 0);
+        cr_expect(fabsf(drt_light_env_pdf(l, w) - pdf) <= 1e-4f * pdf, "sample %d: pdf %g, pdf of its direction %g", k,
+                  (double)pdf, (double)drt_light_env_pdf(l, w));
+        drt_rgb L = drt_light_env(l, w);
+        in_sun += L.r > 1;
+        worst = fmax(worst, fabs(L.r / pdf / (4 * M_PI * mean) - 1));
+    }
+    cr_expect(worst < 1e-3, "L / pdf varies by %g of 4 pi mean", worst);
+    /* the sun holds 9 x 1000 of the map's ~9000 + 102: nearly every sample */
+    cr_expect(in_sun > 0.95 * n, "%d of %d samples in the sun", in_sun, n);
+    drt_lights_destroy(&ls);
+    drt_scene_destroy(s);
+    remove("/tmp/drt_texture_sun.exr");
+}
+
+/* The floor under a sun map, path traced direct light only: rho E / pi with
+ * E summed over the map's pixels (at their centres, 64x64 pixels: within
+ * 0.3% of the pixel integrals here).  Tolerance 1%: importance sampling
+ * leaves only the cosine's variation across the sun, ~0.1% on the mean. */
+Test(texture, sun_map_lights_a_floor)
+{
+    double mean, E;
+    write_sun_sky("/tmp/drt_texture_sky.exr", 64, 40, 26, &mean, &E);
+    double got = floor_under("", "");
+    double want = 0.5 * E / M_PI;
+    cr_log_info("floor under the sun map: %.5f, want %.5f", got, want);
+    cr_expect(fabs(got - want) < 0.01 * want, "floor: %.5f, want rho E / pi = %.5f", got, want);
+    remove("/tmp/drt_texture_sky.exr");
 }
