@@ -442,13 +442,16 @@ static void pixel_store(const struct ctx *c, const struct pixel_acc *a, int x, i
  * sample by sample, the camera rays of all the block's pixels go to Embree
  * as one packet, then each is shaded alone.  Each pixel still sums its own
  * samples in sample order. */
-static void render_block(struct ctx *c, struct tls *t, int x0, int y0, int bw, int bh)
+static bool render_block(struct ctx *c, struct tls *t, int x0, int y0, int bw, int bh)
 {
+    const volatile int *stop = c->opts->stop;
     int s0 = c->opts->sample_begin, s1 = c->opts->sample_end > 0 ? c->opts->sample_end : c->spp;
     int n = bw * bh;
     struct pixel_acc acc[16];
     memset(acc, 0, sizeof acc);
     for (int i = s0; i < s1; i++) {
+        if (stop && *stop)
+            return false; /* the tile is left unfinished */
         struct drt_ray r[16];
         struct drt_isect h[16];
         float w[16];
@@ -465,14 +468,18 @@ static void render_block(struct ctx *c, struct tls *t, int x0, int y0, int bw, i
     }
     for (int k = 0; k < n; k++)
         pixel_store(c, &acc[k], x0 + k % bw, y0 + k / bw);
+    return true;
 }
 
-static void render_tile(struct ctx *c, struct tls *t, int tile)
+/* False when the render was stopped before the tile was done. */
+static bool render_tile(struct ctx *c, struct tls *t, int tile)
 {
     int tx = tile % c->tiles_x, ty = tile / c->tiles_x;
     for (int y = ty * TILE; y < (ty + 1) * TILE && y < c->h; y += 4)
         for (int x = tx * TILE; x < (tx + 1) * TILE && x < c->w; x += 4)
-            render_block(c, t, x, y, c->w - x < 4 ? c->w - x : 4, c->h - y < 4 ? c->h - y : 4);
+            if (!render_block(c, t, x, y, c->w - x < 4 ? c->w - x : 4, c->h - y < 4 ? c->h - y : 4))
+                return false;
+    return true;
 }
 
 static void progress(struct ctx *c, int done, uint64_t rays)
@@ -586,7 +593,8 @@ static void *work(void *arg)
         int stride = c->opts->tile_stride > 1 ? c->opts->tile_stride : 1;
         if (tile % stride != c->opts->tile_offset % stride || atomic_load(&c->tile_done[tile]))
             continue;
-        render_tile(c, &wk->t, tile);
+        if (!render_tile(c, &wk->t, tile))
+            break;
         atomic_store_explicit(&c->tile_done[tile], 1, memory_order_release);
         uint64_t r = 0;
         for (int k = 0; k < DRT_RAY_KINDS; k++)
@@ -676,8 +684,13 @@ drt_status drt_render(const struct drt_scene *scene, const struct drt_render_opt
     c->max_depth = opts->max_depth >= 0 ? opts->max_depth : scene->integrator.maxdepth;
     /* The integrator recurses once per bounce: bound the stack it may use. */
     if (c->max_depth > DRT_MAX_DEPTH) {
-        drt_log(DRT_LOG_WARN, "drt: warning: maxdepth %d is more than drt traces; using %d", c->max_depth,
-                DRT_MAX_DEPTH);
+        const struct drt_loc *il = &scene->integrator.loc;
+        if (opts->max_depth < 0 && il->line > 0)
+            drt_warn_at(il->file, il->line, il->col, "maxdepth %d is more than drt traces; using %d", c->max_depth,
+                        DRT_MAX_DEPTH);
+        else
+            drt_log(DRT_LOG_WARN, "drt: warning: maxdepth %d is more than drt traces; using %d", c->max_depth,
+                    DRT_MAX_DEPTH);
         c->max_depth = DRT_MAX_DEPTH;
     }
     c->sampler = opts->sampler ? opts->sampler : drt_sampler_find(scene->sampler.name);

@@ -59,7 +59,9 @@ struct drt_render_opts {
      * tiles to checkpoint every checkpoint_every seconds, atomically, and at
      * the end of an interrupted render; resume continues from a checkpoint
      * whose settings_hash matches.  stop, when it becomes non-zero (a signal
-     * handler sets it), makes threads finish their tile and return. */
+     * handler sets it), makes threads return within one sample of one pixel
+     * block; the tiles they were in are left unfinished (not saved, redone
+     * on resume). */
     const char *checkpoint;
     double checkpoint_every;
     const char *resume;

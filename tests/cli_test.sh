@@ -94,7 +94,7 @@ else
 fi
 # A checkpoint from other settings is refused.
 expect 2 "another scene or other settings" "$DRT" render "$T/slow.pbrt" -o "$T/k2.exr" --spp 8 --resume "$T/k.ckpt"
-# SIGINT: finish the tiles in flight, write a partial image and the checkpoint, exit non-zero.
+# SIGINT: stop within a sample, write a partial image and the checkpoint, exit non-zero.
 "$DRT" render "$T/slow.pbrt" -o "$T/int.exr" --quiet --checkpoint "$T/int.ckpt" --checkpoint-every 0.1 2>"$T/interr" &
 pid=$!
 for _ in $(seq 300); do [ -s "$T/int.ckpt" ] && break; sleep 0.1; done
@@ -108,6 +108,27 @@ if command -v iinfo >/dev/null; then
 fi
 expect 0 "" "$DRT" render "$T/slow.pbrt" -o "$T/int.exr" --quiet --resume "$T/int.ckpt"
 same_pixels "$T/full.exr" "$T/int.exr" && ok || bad "SIGINT and resume differs from the uninterrupted render"
+
+# SIGINT in the middle of one huge tile (a 16x16 image at 2^22 spp: minutes of
+# work in that tile) stops within a sample, not at the end of the tile.  The
+# limit, 30 s, is a hang detector, not a speed measurement.
+sed 's/"integer xresolution" 240 "integer yresolution" 180/"integer xresolution" 16 "integer yresolution" 16/' \
+    "$T/slow.pbrt" >"$T/tiny.pbrt"
+"$DRT" render "$T/tiny.pbrt" -o "$T/huge.exr" --spp 4194304 --threads 1 --quiet 2>"$T/hugeerr" &
+pid=$!
+sleep 1
+kill -INT "$pid"
+t0=$(date +%s)
+for _ in $(seq 300); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+t1=$(date +%s)
+if kill -0 "$pid" 2>/dev/null; then
+    kill -9 "$pid"
+    bad "SIGINT inside a huge tile: still running after $((t1 - t0)) s"
+else
+    wait "$pid"
+    st=$?
+    [ "$st" = 1 ] && ok || bad "SIGINT inside a huge tile: status $st, $(cat "$T/hugeerr")"
+fi
 
 expect 2 "unknown command" "$DRT" frobnicate
 expect 0 "" "$DRT" info
