@@ -376,6 +376,15 @@ Test(render, glass_slab_transmits_fresnel_squared)
     }
 }
 
+/* A square lamp under the ceiling, a grey floor and a back wall. */
+#define ROOM                                                                                                           \
+    "AttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [6 6 6]\n" \
+    "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-0.5 2.9 -0.5  0.5 2.9 -0.5  0.5 2.9 0.5  -0.5 2.9 0.5]\n" \
+    "AttributeEnd\n" \
+    "Material \"diffuse\" \"rgb reflectance\" [0.6 0.6 0.6]\n" \
+    "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-3 0 -3  -3 0 3  3 0 3  3 0 -3]\n" \
+    "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-3 0 3  -3 3 3  3 3 3  3 0 3]\n"
+
 /* A scene where every effect has something to do: an area light, a lens,
  * a moving sphere, a rough metal, glass and diffuse walls. */
 static const char *k_busy_scene =
@@ -387,12 +396,7 @@ static const char *k_busy_scene =
     "PixelFilter \"gaussian\"\n"
     "WorldBegin\n"
     "LightSource \"point\" \"rgb I\" [2 2 2] \"point3 from\" [1 2.5 -1]\n"
-    "AttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [6 6 6]\n"
-    "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-0.5 2.9 -0.5  0.5 2.9 -0.5  0.5 2.9 0.5  -0.5 2.9 0.5]\n"
-    "AttributeEnd\n"
-    "Material \"diffuse\" \"rgb reflectance\" [0.6 0.6 0.6]\n"
-    "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-3 0 -3  -3 0 3  3 0 3  3 0 -3]\n"
-    "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-3 0 3  -3 3 3  3 3 3  3 0 3]\n"
+    ROOM
     "AttributeBegin\nMaterial \"conductor\" \"float roughness\" [0.05]\nTranslate -0.8 0.5 0.5\n"
     "Shape \"sphere\" \"float radius\" 0.5\nAttributeEnd\n"
     "AttributeBegin\nMaterial \"dielectric\" \"float eta\" 1.5\nTranslate 0.7 0.4 -0.3\n"
@@ -439,12 +443,7 @@ Test(render, camera_packets_match_single_rays)
         "Camera \"perspective\" \"float fov\" [45]\n"
         "Film \"rgb\" \"integer xresolution\" [37] \"integer yresolution\" [23]\n"
         "WorldBegin\n"
-        "AttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [6 6 6]\n"
-        "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-0.5 2.9 -0.5  0.5 2.9 -0.5  0.5 2.9 0.5  -0.5 2.9 0.5]\n"
-        "AttributeEnd\n"
-        "Material \"diffuse\" \"rgb reflectance\" [0.6 0.6 0.6]\n"
-        "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-3 0 -3  -3 0 3  3 0 3  3 0 -3]\n"
-        "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-3 0 3  -3 3 3  3 3 3  3 0 3]\n"
+        ROOM
         "Shape \"trianglemesh\" \"integer indices\" [0 1 2] \"point3 P\" [-1 0.2 0  1 0.4 0.5  0 1.5 0.2]\n";
     const char *texts[2] = {tris, k_busy_scene};
     for (int sc = 0; sc < 2; sc++) {
