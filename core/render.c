@@ -431,9 +431,19 @@ static void pixel_store(const struct ctx *c, const struct pixel_acc *a, int x, i
         p[ch] = a->wsum != 0 ? (float)(k * a->sum[ch] / a->wsum) : 0.0f;
     if (img->nch > 3) {
         for (int ch = 0; ch < 3; ch++) {
+            /* variance: of the samples' radiance.  stderr: of the pixel's
+             * estimate mu = sum w L / sum w; with weights +-1 (effect.h) its
+             * squared error is sum (L - mu)^2 / (sum w)^2 (the delta method),
+             * sum (L - mu)^2 = M2 + n (mean - mu)^2, times n / (n - 1) as for
+             * the plain mean, which it is when every w is 1. */
             double var = a->n > 1 ? k * k * a->m2[ch] / (a->n - 1) : 0;
+            double se2 = 0;
+            if (a->n > 1 && a->wsum != 0) {
+                double mu = a->sum[ch] / a->wsum, dm = a->mean[ch] - mu;
+                se2 = k * k * (a->m2[ch] + a->n * dm * dm) / (a->wsum * a->wsum) * a->n / (a->n - 1);
+            }
             p[3 + ch] = (float)var;
-            p[6 + ch] = a->n > 0 ? (float)sqrt(var / a->n) : 0.0f;
+            p[6 + ch] = (float)sqrt(se2);
         }
     }
 }

@@ -45,7 +45,7 @@ struct drt_camera_sample {
     drt_vec2 p_film; /* raster position; core default: the pixel centre */
     drt_vec2 p_lens; /* point on the unit aperture; core default: (0,0), the pinhole */
     float time;      /* scene time; core default: shutter open */
-    float weight;    /* filter weight; core default: 1 */
+    float weight;    /* filter weight, +1 or -1 (the sign of a filter sampled by importance); core default: 1 */
 };
 
 /* What effects may read at bind time: the scene and the render options. */

@@ -700,6 +700,63 @@ Test(render, variance_channels_are_the_sample_variance)
     drt_scene_destroy(s);
 }
 
+/* The standard-error channel under a filter with negative lobes (sinc:
+ * sample weights +-1, mean weight ~0.45 per pixel): across independent
+ * renders (the random sampler, 48 seeds) the pixel value's variance must
+ * match the mean of the squared standard errors.  Summed over the 64 pixels
+ * around an emitter edge the ratio is 1 within 20% (the spread of a
+ * 48-seed variance is ~20% per pixel, ~5% summed); the plain-mean formula
+ * s^2 / n would be off by (sum w / n)^-2, a factor ~4 here. */
+Test(render, stderr_channel_under_signed_filter_weights)
+{
+    char scene[1024];
+    snprintf(scene, sizeof scene,
+             "LookAt 0 0 1  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [90]\n"
+             "Film \"rgb\" \"integer xresolution\" [16] \"integer yresolution\" [4]\nPixelFilter \"sinc\"\n"
+             "WorldBegin\nAttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [2 2 2]\n"
+             "Material \"diffuse\" \"rgb reflectance\" [0 0 0]\n"
+             "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [%.9g -9 0  9 -9 0  9 9 0  %.9g 9 0]\n"
+             "AttributeEnd\n",
+             4 - 10.3 / 2, 4 - 10.3 / 2);
+    struct drt_scene *s = load(scene);
+    enum { SEEDS = 48, NPX = 64 };
+    static double v[SEEDS][NPX], se2[NPX];
+    memset(se2, 0, sizeof se2);
+    for (int k = 0; k < SEEDS; k++) {
+        struct drt_render_opts o;
+        drt_render_opts_default(&o);
+        o.effects = (uint64_t)1 << drt_effect_find("aa");
+        o.spp = 64;
+        o.seed = 100 + (uint32_t)k;
+        o.variance = true;
+        o.sampler = drt_sampler_find("random");
+        struct drt_render_stats st;
+        struct drt_image img;
+        render_opts(s, &o, &img, &st);
+        for (int i = 0; i < NPX; i++) {
+            const float *p = px(&img, i % 16, i / 16);
+            v[k][i] = p[0];
+            se2[i] += (double)p[6] * p[6] / SEEDS;
+        }
+        drt_image_free(&img);
+    }
+    double measured = 0, predicted = 0;
+    for (int i = 0; i < NPX; i++) {
+        double m = 0, q = 0;
+        for (int k = 0; k < SEEDS; k++)
+            m += v[k][i] / SEEDS;
+        for (int k = 0; k < SEEDS; k++)
+            q += (v[k][i] - m) * (v[k][i] - m) / (SEEDS - 1);
+        measured += q;
+        predicted += se2[i];
+    }
+    cr_log_info("sinc filter: variance across seeds %.5g, mean squared stderr %.5g (ratio %.3f)", measured, predicted,
+                measured / predicted);
+    cr_expect(predicted > 0 && fabs(measured / predicted - 1) < 0.2, "variance across seeds %.5g, predicted %.5g",
+              measured, predicted);
+    drt_scene_destroy(s);
+}
+
 /* The NaN guard: a material forced to return NaN (its reflectance poked to
  * NaN after parsing, which the parser itself refuses) makes every sample
  * that sees it NaN; each is dropped and counted, never accumulated, so the
