@@ -505,8 +505,10 @@ static void progress(struct ctx *c, int done, uint64_t rays)
     fflush(stderr);
 }
 
+/* One per thread, each on cache lines of its own: the ray counters are
+ * written at every ray. */
 struct worker {
-    struct ctx *c;
+    _Alignas(64) struct ctx *c;
     struct tls t;
     int id;
     atomic_int finished;
@@ -766,7 +768,9 @@ drt_status drt_render(const struct drt_scene *scene, const struct drt_render_opt
     int stride = opts->tile_stride > 1 ? opts->tile_stride : 1, offset = opts->tile_offset % stride;
     c->nowned = c->ntiles / stride + (offset < c->ntiles % stride);
     c->tile_done = calloc((size_t)c->ntiles, sizeof *c->tile_done);
-    struct worker *wk = calloc((size_t)nthreads, sizeof *wk);
+    struct worker *wk = aligned_alloc(_Alignof(struct worker), (size_t)nthreads * sizeof *wk);
+    if (wk)
+        memset(wk, 0, (size_t)nthreads * sizeof *wk);
     pthread_t *th = calloc((size_t)nthreads, sizeof *th);
     if (!wk || !th || !c->tile_done) {
         free(wk);
