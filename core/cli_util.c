@@ -47,10 +47,18 @@ int drt_cli_effects(const char *list, uint64_t *mask)
             *mask |= (uint64_t)1 << i;
         return 0;
     }
-    char buf[256];
-    snprintf(buf, sizeof buf, "%s", list);
-    for (char *save = NULL, *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
-        int e = drt_effect_find(tok);
+    /* Names separated by single commas: an empty list or name is a mistake
+     * (no effect at all is "none"). */
+    for (const char *p = list;; p++) {
+        const char *end = strchr(p, ',');
+        size_t len = end ? (size_t)(end - p) : strlen(p);
+        char tok[64];
+        if (len == 0) {
+            say("drt: error: --effects '%s' has an empty effect name (no effect at all is 'none')\n", list);
+            return -1;
+        }
+        snprintf(tok, sizeof tok, "%.*s", (int)(len < sizeof tok ? len : sizeof tok - 1), p);
+        int e = len < sizeof tok ? drt_effect_find(tok) : -1;
         if (e < 0) {
             say("drt: error: unknown effect '%s'; effects are:", tok);
             for (int i = 0; drt_effects[i]; i++)
@@ -59,8 +67,10 @@ int drt_cli_effects(const char *list, uint64_t *mask)
             return -1;
         }
         *mask |= (uint64_t)1 << e;
+        if (!end)
+            return 0;
+        p = end;
     }
-    return 0;
 }
 
 void drt_cli_effects_string(uint64_t mask, char *buf, size_t len)

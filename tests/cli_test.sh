@@ -59,6 +59,8 @@ expect 2 "open.pbrt:2:[0-9]+: error" "$DRT" render "$T/open.pbrt" -o "$T/x.exr"
 expect 2 "nothere.pbrt" "$DRT" render "$T/nothere.pbrt" -o "$T/x.exr"
 expect 2 "unknown sampler" "$DRT" render "$T/good.pbrt" -o "$T/x.exr" --sampler nosuch
 expect 2 "unknown effect" "$DRT" render "$T/good.pbrt" -o "$T/x.exr" --effects aa,nosuch
+expect 2 "empty effect name" "$DRT" render "$T/good.pbrt" -o "$T/x.exr" --effects ""
+expect 2 "empty effect name" "$DRT" render "$T/good.pbrt" -o "$T/x.exr" --effects aa,,area
 expect 2 "spp" "$DRT" render "$T/good.pbrt" -o "$T/x.exr" --spp 0
 expect 2 "cannot write" "$DRT" render "$T/good.pbrt" -o "$T/no/such/dir/x.exr"
 # Kill -9 at a random moment, resume: bit-identical pixels to an uninterrupted render.
