@@ -83,6 +83,9 @@ static drt_status load_envmap(struct drt_light_desc *l, struct drt_diag *d)
                             "equirectangular map is pbrt-v3's \"string mapname\")",
                             l->envmap, t.w, t.h);
     }
+    /* radiance is not negative (an EXR may hold anything) */
+    for (size_t i = 0; i < 3 * (size_t)t.w * (size_t)t.h; i++)
+        t.px[i] = fmaxf(t.px[i], 0);
     l->env = t.px;
     l->env_w = t.w;
     l->env_h = t.h;
