@@ -26,6 +26,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -2240,7 +2241,9 @@ static drt_status do_texture_spectrum(struct parser *P, const char *name, const 
         float aniso;
         TRY(p_float(P, pl, "scale", 1, &t.scale, NULL));
         TRY(p_bool(P, pl, "invert", false, &t.invert));
-        TRY(p_string(P, pl, "encoding", "sRGB", &enc, &eloc));
+        /* pbrt-v4's default encoding: sRGB for PNG files, linear for the rest */
+        const char *dot = strrchr(path, '.');
+        TRY(p_string(P, pl, "encoding", dot && strcasecmp(dot, ".png") == 0 ? "sRGB" : "linear", &enc, &eloc));
         TRY(p_string(P, pl, "wrap", "repeat", &wrap, &wloc));
         TRY(p_string(P, pl, "filter", "bilinear", &filter, NULL));
         TRY(p_float(P, pl, "maxanisotropy", 8, &aniso, NULL));

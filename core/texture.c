@@ -5,7 +5,8 @@
  * read through OpenImageIO (core/imageio.h), reduced to RGB (grey is
  * copied to all three channels, alpha dropped) and, when the file stores
  * integers (PNG, JPEG, 8/16-bit TIFF), decoded from its "encoding" to
- * linear through OpenColorIO (core/color.h).  Float files (EXR, HDR) are
+ * linear through OpenColorIO (core/color.h); the default encoding is
+ * pbrt-v4's, sRGB for PNG files and linear for every other file.  Float files (EXR, HDR) are
  * linear already and never decoded, as in pbrt-v4.
  *
  * The lookup is pbrt-v4's SpectrumImageTexture with uv mapping and no

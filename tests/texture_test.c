@@ -76,6 +76,15 @@ Test(texture, eight_bit_images_are_decoded_by_their_encoding)
         drt_scene_destroy(s);
     }
     remove("/tmp/drt_texture_test.png");
+    /* pbrt-v4's default encoding is sRGB for PNG files only: an 8-bit TIFF is linear */
+    write_image("/tmp/drt_texture_test.tif", px, 4, 1);
+    struct drt_scene *s = scene_with("\"string filename\" \"/tmp/drt_texture_test.tif\"");
+    for (int i = 0; i < 12; i++)
+        cr_expect(fabs(s->textures[0].px[i] - bytes[i / 3][i % 3] / 255.0) < 1e-6, "tif byte %d: %g",
+                  bytes[i / 3][i % 3], (double)s->textures[0].px[i]);
+    drt_scene_destroy(s);
+    /* (the file is 8-bit: checked by hand with oiiotool --info) */
+    remove("/tmp/drt_texture_test.tif");
 }
 
 /* A 2x2 float image: top row (1,0,0) (0,1,0), bottom row (0,0,1) (1,1,1). */
