@@ -656,7 +656,7 @@ bool drt_accel_occluded(const struct drt_accel *a, const struct drt_ray *r)
 unsigned drt_accel_intersect16(const struct drt_accel *a, const struct drt_ray *r, int n, struct drt_isect *h)
 {
     struct RTCRayHit16 rh;
-    int valid[16];
+    _Alignas(64) int valid[16]; /* Embree reads the mask with aligned 16-wide loads */
     for (int i = 0; i < 16; i++) {
         valid[i] = i < n && traceable(&r[i]) ? -1 : 0;
         const struct drt_ray *q = &r[valid[i] ? i : 0];

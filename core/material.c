@@ -27,10 +27,18 @@ static drt_rgb tex_lookup(const struct drt_scene *scene, const struct drt_tex_rg
     return t->value;
 }
 
-static void set_alpha(struct drt_lobe *l, const struct drt_material *m)
+/* A roughness: the material's, or channel 0 of its image texture at uv. */
+static float roughness(const struct drt_scene *scene, float value, int tex, drt_vec2 uv)
 {
-    l->ax = drt_roughness_to_alpha(m->uroughness, m->remaproughness);
-    l->ay = drt_roughness_to_alpha(m->vroughness, m->remaproughness);
+    if (tex < 0 || tex >= scene->ntextures)
+        return value;
+    return fmaxf(0, drt_texture_image_eval(&scene->textures[tex], uv).r);
+}
+
+static void set_alpha(struct drt_lobe *l, const struct drt_material *m, const struct drt_scene *scene, drt_vec2 uv)
+{
+    l->ax = drt_roughness_to_alpha(roughness(scene, m->uroughness, m->uroughness_tex, uv), m->remaproughness);
+    l->ay = drt_roughness_to_alpha(roughness(scene, m->vroughness, m->vroughness_tex, uv), m->remaproughness);
     /* Keep alphas away from zero so D stays finite for near-specular lobes. */
     l->specular = l->ax < DRT_SMOOTH_ALPHA && l->ay < DRT_SMOOTH_ALPHA;
     l->ax = fmaxf(l->ax, 1e-4f);
@@ -54,7 +62,7 @@ void drt_material_bsdf(const struct drt_scene *scene, const struct drt_material 
         break;
     case DRT_MAT_CONDUCTOR:
         a->kind = DRT_LOBE_CONDUCTOR;
-        set_alpha(a, m);
+        set_alpha(a, m, scene, uv);
         if (m->use_reflectance) {
             /* pbrt-v4: eta = 1 and k from the reflectance at normal incidence. */
             drt_rgb r = m->cond_reflectance;
@@ -71,7 +79,7 @@ void drt_material_bsdf(const struct drt_scene *scene, const struct drt_material 
         break;
     case DRT_MAT_DIELECTRIC:
         a->kind = DRT_LOBE_DIELECTRIC;
-        set_alpha(a, m);
+        set_alpha(a, m, scene, uv);
         a->eta = m->eta > 0 ? m->eta : 1.5f;
         a->color = m->specular;
         a->color_t = m->transmittance;
@@ -84,7 +92,7 @@ void drt_material_bsdf(const struct drt_scene *scene, const struct drt_material 
          * transmission both ways (Mitsuba's smooth plastic); v3 plastic adds
          * the two without attenuation, as pbrt-v3 does. */
         a->kind = DRT_LOBE_COAT;
-        set_alpha(a, m);
+        set_alpha(a, m, scene, uv);
         a->eta = m->eta > 0 ? m->eta : 1.5f;
         a->color = m->kind == DRT_MAT_PLASTIC ? m->specular : drt_rgb_all(1);
         b->kind = DRT_LOBE_DIFFUSE;

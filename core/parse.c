@@ -271,6 +271,7 @@ struct map {
 struct float_tex {
     bool constant;
     float value;
+    int tex;       /* an imagemap: its index in scene->textures; else -1 */
 };
 
 struct coordsys {
@@ -1659,9 +1660,14 @@ static drt_status p_color(struct parser *P, struct plist *pl, const char *name, 
 
 /* A float parameter that pbrt allows to be a float texture: drt takes the
  * value of constant textures and the default for the others. */
-static drt_status p_float_tex(struct parser *P, struct plist *pl, const char *name, float def,
-                              float *out, bool *given)
+/* A float parameter that may name a float texture: a constant one gives
+ * its value; an image texture gives its index into scene->textures in *tex
+ * when the caller can use one (tex not NULL), and def in *out. */
+static drt_status p_float_tex_ref(struct parser *P, struct plist *pl, const char *name, float def,
+                                  float *out, bool *given, int *tex)
 {
+    if (tex)
+        *tex = -1;
     struct param *p = find(pl, name);
     *out = def;
     if (given)
@@ -1687,9 +1693,19 @@ static drt_status p_float_tex(struct parser *P, struct plist *pl, const char *na
         *out = P->ftex[i].value;
         return DRT_OK;
     }
-    warnf(p->loc, "%s: only constant float textures are supported (\"%s\" for \"%s\"); using %g",
-          pl->what, p->str[0], p->name, (double)def);
+    if (tex && P->ftex[i].tex >= 0) {
+        *tex = P->ftex[i].tex;
+        return DRT_OK;
+    }
+    warnf(p->loc, "%s: \"%s\" takes only a constant float texture%s (\"%s\"); using %g", pl->what, p->name,
+          P->ftex[i].tex >= 0 ? " in drt (image textures: roughness only)" : "", p->str[0], (double)def);
     return DRT_OK;
+}
+
+static drt_status p_float_tex(struct parser *P, struct plist *pl, const char *name, float def,
+                              float *out, bool *given)
+{
+    return p_float_tex_ref(P, pl, name, def, out, given, NULL);
 }
 
 /* An index of refraction as one number: "float eta", a spectrum (its 550 nm
@@ -1930,6 +1946,7 @@ static void material_defaults(struct drt_material *m, enum drt_material_kind kin
     m->kind = kind;
     m->reflectance.value = drt_rgb_all(0.5f);
     m->reflectance.tex = -1;
+    m->uroughness_tex = m->vroughness_tex = -1;
     m->specular = drt_rgb_all(1);
     m->transmittance = drt_rgb_all(1);
     drt_spectrum_named("metal-Cu-eta", &m->eta_rgb);
@@ -1951,9 +1968,13 @@ static drt_status read_roughness(struct parser *P, struct plist *pl, const char 
     snprintf(u, sizeof u, "%suroughness", prefix);
     snprintf(v, sizeof v, "%svroughness", prefix);
     float rough;
-    TRY(p_float_tex(P, pl, r, def, &rough, NULL));
-    TRY(p_float_tex(P, pl, u, rough, &m->uroughness, NULL));
-    TRY(p_float_tex(P, pl, v, rough, &m->vroughness, NULL));
+    int tex, utex, vtex;
+    bool ugiven, vgiven;
+    TRY(p_float_tex_ref(P, pl, r, def, &rough, NULL, &tex));
+    TRY(p_float_tex_ref(P, pl, u, rough, &m->uroughness, &ugiven, &utex));
+    TRY(p_float_tex_ref(P, pl, v, rough, &m->vroughness, &vgiven, &vtex));
+    m->uroughness_tex = ugiven ? utex : tex;
+    m->vroughness_tex = vgiven ? vtex : tex;
     if (m->uroughness < 0 || m->vroughness < 0)
         return errf(P, DRT_ERR_SCENE, m->loc, "%s: roughness must not be negative", pl->what);
     return p_bool(P, pl, "remaproughness", true, &m->remaproughness);
@@ -2200,6 +2221,64 @@ static drt_status check_mapping(struct parser *P, struct plist *pl, struct drt_t
     return p_float(P, pl, "vdelta", 0, &t->vdelta, NULL);
 }
 
+/* The file and parameters of an imagemap texture (spectrum or float) into *t. */
+static drt_status parse_imagemap(struct parser *P, const char *name, struct plist *pl, struct drt_loc loc,
+                                 struct drt_texture *t)
+{
+    const char *fn, *path;
+    struct drt_loc floc = loc;
+    TRY(p_string(P, pl, "filename", NULL, &fn, &floc));
+    if (!fn || !fn[0])
+        return errf(P, DRT_ERR_SCENE, loc, "imagemap texture \"%s\" needs \"string filename\"",
+                    name);
+    TRY(resolve(P, fn, floc, &path));
+    if (!file_exists(path))
+        return errf(P, DRT_ERR_IO, floc, "cannot open texture file '%s': %s", path,
+                    strerror(ENOENT));
+    TRY(copy_name(P, t->filename, sizeof t->filename, path, floc, "texture file name"));
+    TRY(check_mapping(P, pl, t));
+    const char *enc, *wrap, *filter;
+    struct drt_loc eloc = loc, wloc = loc;
+    float aniso;
+    TRY(p_float(P, pl, "scale", 1, &t->scale, NULL));
+    TRY(p_bool(P, pl, "invert", false, &t->invert));
+    /* pbrt-v4's default encoding: sRGB for PNG files, linear for the rest */
+    const char *dot = strrchr(path, '.');
+    TRY(p_string(P, pl, "encoding", dot && strcasecmp(dot, ".png") == 0 ? "sRGB" : "linear", &enc, &eloc));
+    TRY(p_string(P, pl, "wrap", "repeat", &wrap, &wloc));
+    TRY(p_string(P, pl, "filter", "bilinear", &filter, NULL));
+    TRY(p_float(P, pl, "maxanisotropy", 8, &aniso, NULL));
+    if (!isfinite(t->scale))
+        return errf(P, DRT_ERR_SCENE, loc, "texture \"%s\": \"scale\" must be finite", name);
+    /* pbrt-v3 wrote "bool gamma": true for sRGB-encoded 8-bit images */
+    struct param *g = find(pl, "gamma");
+    if (g && g->type == PT_BOOL && g->n == 1) {
+        g->used = true;
+        if (!find(pl, "encoding"))
+            enc = g->bools[0] ? "sRGB" : "linear";
+    }
+    float gamma;
+    if (strcmp(enc, "sRGB") != 0 && strcmp(enc, "linear") != 0 &&
+        !(sscanf(enc, "gamma %f", &gamma) == 1 && gamma > 0 && isfinite(gamma)))
+        return errf(P, DRT_ERR_SCENE, eloc, "texture \"%s\": unknown encoding \"%s\" (sRGB, linear or "
+                    "\"gamma G\")", name, enc);
+    snprintf(t->encoding, sizeof t->encoding, "%s", enc);
+    if (strcmp(wrap, "repeat") == 0)
+        t->wrap = DRT_WRAP_REPEAT;
+    else if (strcmp(wrap, "black") == 0)
+        t->wrap = DRT_WRAP_BLACK;
+    else if (strcmp(wrap, "clamp") == 0)
+        t->wrap = DRT_WRAP_CLAMP;
+    else
+        return errf(P, DRT_ERR_SCENE, wloc, "texture \"%s\": unknown wrap mode \"%s\" (repeat, black or "
+                    "clamp)", name, wrap);
+    t->nearest = strcmp(filter, "point") == 0;
+    if (!t->nearest && strcmp(filter, "bilinear") != 0)
+        warnf(loc, "texture \"%s\": filter \"%s\" is not supported (no MIP-maps); bilinear used", name,
+              filter);
+    return DRT_OK;
+}
+
 static drt_status do_texture_spectrum(struct parser *P, const char *name, const char *cls,
                                       struct plist *pl, struct drt_loc loc)
 {
@@ -2222,59 +2301,9 @@ static drt_status do_texture_spectrum(struct parser *P, const char *name, const 
         t.value = drt_rgb_scale(drt_rgb_add(t.tex1, t.tex2), 0.5f);
         TRY(check_mapping(P, pl, &t));
     } else if (strcmp(cls, "imagemap") == 0) {
-        const char *fn, *path;
-        struct drt_loc floc = loc;
         t.kind = DRT_TEX_IMAGEMAP;
         t.value = drt_rgb_all(0.5f);
-        TRY(p_string(P, pl, "filename", NULL, &fn, &floc));
-        if (!fn || !fn[0])
-            return errf(P, DRT_ERR_SCENE, loc, "imagemap texture \"%s\" needs \"string filename\"",
-                        name);
-        TRY(resolve(P, fn, floc, &path));
-        if (!file_exists(path))
-            return errf(P, DRT_ERR_IO, floc, "cannot open texture file '%s': %s", path,
-                        strerror(ENOENT));
-        TRY(copy_name(P, t.filename, sizeof t.filename, path, floc, "texture file name"));
-        TRY(check_mapping(P, pl, &t));
-        const char *enc, *wrap, *filter;
-        struct drt_loc eloc = loc, wloc = loc;
-        float aniso;
-        TRY(p_float(P, pl, "scale", 1, &t.scale, NULL));
-        TRY(p_bool(P, pl, "invert", false, &t.invert));
-        /* pbrt-v4's default encoding: sRGB for PNG files, linear for the rest */
-        const char *dot = strrchr(path, '.');
-        TRY(p_string(P, pl, "encoding", dot && strcasecmp(dot, ".png") == 0 ? "sRGB" : "linear", &enc, &eloc));
-        TRY(p_string(P, pl, "wrap", "repeat", &wrap, &wloc));
-        TRY(p_string(P, pl, "filter", "bilinear", &filter, NULL));
-        TRY(p_float(P, pl, "maxanisotropy", 8, &aniso, NULL));
-        if (!isfinite(t.scale))
-            return errf(P, DRT_ERR_SCENE, loc, "texture \"%s\": \"scale\" must be finite", name);
-        /* pbrt-v3 wrote "bool gamma": true for sRGB-encoded 8-bit images */
-        struct param *g = find(pl, "gamma");
-        if (g && g->type == PT_BOOL && g->n == 1) {
-            g->used = true;
-            if (!find(pl, "encoding"))
-                enc = g->bools[0] ? "sRGB" : "linear";
-        }
-        float gamma;
-        if (strcmp(enc, "sRGB") != 0 && strcmp(enc, "linear") != 0 &&
-            !(sscanf(enc, "gamma %f", &gamma) == 1 && gamma > 0 && isfinite(gamma)))
-            return errf(P, DRT_ERR_SCENE, eloc, "texture \"%s\": unknown encoding \"%s\" (sRGB, linear or "
-                        "\"gamma G\")", name, enc);
-        snprintf(t.encoding, sizeof t.encoding, "%s", enc);
-        if (strcmp(wrap, "repeat") == 0)
-            t.wrap = DRT_WRAP_REPEAT;
-        else if (strcmp(wrap, "black") == 0)
-            t.wrap = DRT_WRAP_BLACK;
-        else if (strcmp(wrap, "clamp") == 0)
-            t.wrap = DRT_WRAP_CLAMP;
-        else
-            return errf(P, DRT_ERR_SCENE, wloc, "texture \"%s\": unknown wrap mode \"%s\" (repeat, black or "
-                        "clamp)", name, wrap);
-        t.nearest = strcmp(filter, "point") == 0;
-        if (!t.nearest && strcmp(filter, "bilinear") != 0)
-            warnf(loc, "texture \"%s\": filter \"%s\" is not supported (no MIP-maps); bilinear used", name,
-                  filter);
+        TRY(parse_imagemap(P, name, pl, loc, &t));
     } else {
         warnf(loc, "texture class \"%s\" is not supported; texture \"%s\" is a constant 0.5", cls,
               name);
@@ -2296,12 +2325,29 @@ static drt_status do_texture_spectrum(struct parser *P, const char *name, const 
 static drt_status do_texture_float(struct parser *P, const char *name, const char *cls,
                                    struct plist *pl, struct drt_loc loc)
 {
-    struct float_tex ft = {false, 0.5f};
+    struct float_tex ft = {false, 0.5f, -1};
     if (strcmp(cls, "constant") == 0) {
         ft.constant = true;
         TRY(p_float(P, pl, "value", 1, &ft.value, NULL));
+    } else if (strcmp(cls, "imagemap") == 0) {
+        /* An image in scene->textures (not named there: float and spectrum
+         * textures have separate names), read with the others; its
+         * channel 0 is the value.  Only roughness parameters use it. */
+        struct drt_texture t;
+        memset(&t, 0, sizeof t);
+        t.kind = DRT_TEX_IMAGEMAP;
+        t.value = drt_rgb_all(0.5f);
+        t.loc = loc;
+        t.uscale = t.vscale = t.scale = 1;
+        TRY(copy_name(P, t.name, sizeof t.name, name, loc, "texture name"));
+        TRY(parse_imagemap(P, name, pl, loc, &t));
+        struct drt_scene *s = P->s;
+        if (!grow((void **)&s->textures, &P->cap_textures, s->ntextures + 1, sizeof *s->textures))
+            return nomem(P, loc);
+        ft.tex = s->ntextures;
+        s->textures[s->ntextures++] = t;
     } else {
-        warnf(loc, "float texture \"%s\" (%s): only constant float textures are supported; "
+        warnf(loc, "float texture \"%s\" (%s): only constant and imagemap float textures are supported; "
                    "parameters using it get their defaults",
               name, cls);
         mark_all_used(pl);

@@ -132,6 +132,7 @@ struct drt_material {
     drt_rgb cond_reflectance;  /* that reflectance */
     float eta;                 /* dielectric / coated / plastic interface IOR; default 1.5 */
     float uroughness, vroughness; /* as written (before remapping) */
+    int uroughness_tex, vroughness_tex; /* an imagemap float texture (index into textures: channel 0), or -1 */
     bool remaproughness;       /* default true */
     float thickness;           /* coated, default 0.01 */
     drt_rgb albedo;            /* coated medium albedo, default 0 */

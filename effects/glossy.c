@@ -140,7 +140,7 @@ static bool wanted(const struct drt_scene *s)
 {
     for (int i = 0; i < s->nmaterials; i++) {
         const struct drt_material *m = &s->materials[i];
-        bool rough = m->uroughness > 0 || m->vroughness > 0;
+        bool rough = m->uroughness > 0 || m->vroughness > 0 || m->uroughness_tex >= 0 || m->vroughness_tex >= 0;
         switch (m->kind) {
         case DRT_MAT_CONDUCTOR:
         case DRT_MAT_DIELECTRIC:

@@ -429,3 +429,60 @@ Test(texture, sun_map_lights_a_floor)
     cr_expect(fabs(got - want) < 0.01 * want, "floor: %.5f, want rho E / pi = %.5f", got, want);
     remove("/tmp/drt_texture_sky.exr");
 }
+
+/* A roughness map (a float imagemap texture, channel 0): a conductor whose
+ * left half reads roughness 0 and right half 0.3, under a uniform sky with
+ * glossy and area on.  Left: a mirror of the sky, F L exactly as the
+ * constant-roughness-0 material gives; right: the rough material's image.
+ * Point filtering, pixels well inside each half (columns 0-2 and 5-7 of 8). */
+Test(texture, roughness_map_drives_the_lobe)
+{
+    float px[2 * 3] = {0, 0, 0, 0.3f, 0.3f, 0.3f};
+    write_image("/tmp/drt_texture_rough.exr", px, 2, 1);
+    const char *mats[3] = {
+        "Texture \"r\" \"float\" \"imagemap\" \"string filename\" \"/tmp/drt_texture_rough.exr\" \"string filter\" \"point\"\n"
+        "Material \"conductor\" \"rgb reflectance\" [0.8 0.8 0.8] \"texture roughness\" \"r\"\n",
+        "Material \"conductor\" \"rgb reflectance\" [0.8 0.8 0.8] \"float roughness\" 0\n",
+        "Material \"conductor\" \"rgb reflectance\" [0.8 0.8 0.8] \"float roughness\" 0.3\n"};
+    struct drt_image img[3];
+    for (int k = 0; k < 3; k++) {
+        char text[2048];
+        snprintf(text, sizeof text,
+                 "LookAt 0 0 -5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [20]\n"
+                 "Film \"rgb\" \"integer xresolution\" [8] \"integer yresolution\" [8]\n"
+                 "WorldBegin\nLightSource \"infinite\" \"rgb L\" [1 1 1]\n"
+                 "LightSource \"distant\" \"point3 from\" [0.3 0.2 -1] \"point3 to\" [0 0 0] \"rgb L\" [3 3 3]\n%s"
+                 "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-1 -1 0  1 -1 0  1 1 0  -1 1 0]"
+                 " \"point2 uv\" [0 0  1 0  1 1  0 1]\n",
+                 mats[k]);
+        struct drt_scene *s = NULL;
+        struct drt_diag d = {0};
+        cr_assert_eq(drt_scene_load_string(text, "texture_test", &s, &d), DRT_OK, "%s", d.msg);
+        if (k == 0)
+            cr_assert(s->materials[s->nmaterials - 1].uroughness_tex >= 0, "the roughness is the texture");
+        struct drt_render_opts o;
+        drt_render_opts_default(&o);
+        o.effects = drt_render_wanted_effects(s);
+        o.spp = 16;
+        o.seed = 9;
+        struct drt_render_stats st;
+        cr_assert_eq(drt_render(s, &o, &img[k], &st, &d), DRT_OK, "%s", d.msg);
+        drt_scene_destroy(s);
+    }
+    /* image left is world -x: uv.x < 0.5, the texel of roughness 0 */
+    int differ = 0;
+    for (int j = 0; j < 8; j++)
+        for (int i = 0; i < 8; i++) {
+            if (i == 3 || i == 4)
+                continue;
+            const float *got = &img[0].px[(j * 8 + i) * 3], *want = &img[i < 4 ? 1 : 2].px[(j * 8 + i) * 3];
+            for (int c = 0; c < 3; c++)
+                differ += got[c] != want[c];
+        }
+    cr_expect_eq(differ, 0, "%d values differ from the constant-roughness renders", differ);
+    /* and the two constant renders do differ on the right (the test can fail) */
+    cr_expect(memcmp(&img[1].px[5 * 3], &img[2].px[5 * 3], 3 * sizeof(float)) != 0);
+    for (int k = 0; k < 3; k++)
+        drt_image_free(&img[k]);
+    remove("/tmp/drt_texture_rough.exr");
+}
