@@ -206,66 +206,64 @@ static struct ply_type ply_type(const char *t)
     return (struct ply_type){0, false, false};
 }
 
-/* A binary count or index: false when it is negative, fractional or huge. */
-static bool ply_read_uint(const unsigned char *p, struct ply_type t, enum ply_format fmt,
-                          uint64_t *out)
+struct ply_reader {
+    enum ply_format fmt;
+    const unsigned char *q, *end;
+};
+
+/* The next value of type t as a double; false at the end of the data or,
+ * in an ascii file, at a token that is not a number.  The one decoder of
+ * both passes: check_ply and read_ply. */
+static bool ply_next(struct ply_reader *r, struct ply_type t, double *out)
 {
+    if (r->fmt == PLY_ASCII) {
+        const unsigned char *p = r->q;
+        while (p < r->end && (*p == ' ' || *p == '\t' || *p == '\r' || *p == '\n'))
+            ++p;
+        const unsigned char *s = p;
+        while (p < r->end && !(*p == ' ' || *p == '\t' || *p == '\r' || *p == '\n'))
+            ++p;
+        size_t n = (size_t)(p - s);
+        char buf[64], *e;
+        if (n == 0 || n >= sizeof buf)
+            return false;
+        memcpy(buf, s, n);
+        buf[n] = '\0';
+        *out = strtod(buf, &e);
+        r->q = p;
+        return *e == '\0';
+    }
+    if ((size_t)(r->end - r->q) < (size_t)t.size)
+        return false;
     unsigned char b[8];
     for (int i = 0; i < t.size; ++i)
-        b[i] = fmt == PLY_BE ? p[t.size - 1 - i] : p[i];
+        b[i] = r->fmt == PLY_BE ? r->q[t.size - 1 - i] : r->q[i];
+    r->q += t.size;
     if (t.is_float) {
-        double v;
         if (t.size == 4) {
             float f;
             memcpy(&f, b, 4);
-            v = f;
+            *out = f;
         } else {
-            memcpy(&v, b, 8);
+            memcpy(out, b, 8);
         }
-        if (!(v >= 0) || v != floor(v) || v > 1e18)
-            return false;
-        *out = (uint64_t)v;
         return true;
     }
     uint64_t v = 0;
     for (int i = t.size - 1; i >= 0; --i)
         v = (v << 8) | b[i];
-    if (t.is_signed && (v >> (8 * t.size - 1)) & 1)
-        return false;
-    *out = v;
+    if (t.is_signed && t.size < 8 && (v >> (8 * t.size - 1)) & 1)
+        v |= ~(uint64_t)0 << (8 * t.size); /* sign-extend */
+    *out = t.is_signed ? (double)(int64_t)v : (double)v;
     return true;
 }
 
-struct ply_cursor {
-    const char *p, *end;
-};
-
-/* The next ascii token, as an unsigned integer when `want_uint` (a count
- * or an index), else any number. */
-static bool ply_ascii_value(struct ply_cursor *c, bool want_uint, uint64_t *out)
+/* A count or an index: a non-negative integer (of any PLY type). */
+static bool ply_uint(double v, uint64_t *out)
 {
-    while (c->p < c->end && (*c->p == ' ' || *c->p == '\t' || *c->p == '\r' || *c->p == '\n'))
-        ++c->p;
-    if (c->p >= c->end)
+    if (!(v >= 0) || v != floor(v) || v > 1e18)
         return false;
-    const char *s = c->p;
-    while (c->p < c->end && !(*c->p == ' ' || *c->p == '\t' || *c->p == '\r' || *c->p == '\n'))
-        ++c->p;
-    size_t n = (size_t)(c->p - s);
-    char buf[64];
-    if (n == 0 || n >= sizeof buf)
-        return false;
-    memcpy(buf, s, n);
-    buf[n] = '\0';
-    char *e;
-    double v = strtod(buf, &e);
-    if (*e)
-        return false;
-    if (want_uint) {
-        if (!(v >= 0) || v != floor(v) || v > 1e18)
-            return false;
-        *out = (uint64_t)v;
-    }
+    *out = (uint64_t)v;
     return true;
 }
 
@@ -382,63 +380,38 @@ static drt_status check_ply(const char *path, const char *data, size_t size,
     *hdr = (struct ply_header){fmt, body, nelems, elems};
 
     /* ---- The body: exactly what the header declares ---- */
-    if (fmt == PLY_ASCII) {
-        struct ply_cursor c = {data + body, end};
-        for (int i = 0; i < nelems; ++i)
-            for (uint64_t k = 0; elems[i].nprops > 0 && k < elems[i].count; ++k)
-                for (int j = 0; j < elems[i].nprops; ++j) {
-                    const struct ply_prop *pr = &elems[i].props[j];
-                    uint64_t n = 1, v;
-                    if (pr->count.size && !ply_ascii_value(&c, true, &n))
-                        return ply_bad(path, d, "its PLY data ends early or has a bad list count");
-                    for (uint64_t q = 0; q < n; ++q) {
-                        if (!ply_ascii_value(&c, pr->is_index, &v))
-                            return ply_bad(path, d, "its PLY data ends early or is not numeric");
-                        if (pr->is_index && v >= nverts)
-                            return drt_diag_set(d, DRT_ERR_SCENE, path, 0, 0,
-                                                "mesh file '%s': index %llu out of range for %llu vertices",
-                                                path, (unsigned long long)v,
-                                                (unsigned long long)nverts);
-                    }
-                }
-        return DRT_OK;
-    }
-    const unsigned char *q = (const unsigned char *)data + body, *qend = (const unsigned char *)end;
+    struct ply_reader r = {fmt, (const unsigned char *)data + body, (const unsigned char *)end};
     for (int i = 0; i < nelems; ++i) {
-        /* Elements without lists have a fixed size: check it at once */
-        bool fixed = true;
+        /* A binary element without lists has a fixed size: check it at once */
+        bool fixed = fmt != PLY_ASCII;
         uint64_t item = 0;
         for (int j = 0; j < elems[i].nprops; ++j) {
             fixed &= elems[i].props[j].count.size == 0;
             item += (uint64_t)elems[i].props[j].item.size;
         }
         if (fixed) {
-            if (item && elems[i].count > (uint64_t)(qend - q) / item)
+            if (item && elems[i].count > (uint64_t)(r.end - r.q) / item)
                 return ply_bad(path, d, "its PLY data is shorter than its header declares");
-            q += elems[i].count * item;
+            r.q += elems[i].count * item;
             continue;
         }
-        for (uint64_t k = 0; k < elems[i].count; ++k)
+        for (uint64_t k = 0; elems[i].nprops > 0 && k < elems[i].count; ++k)
             for (int j = 0; j < elems[i].nprops; ++j) {
                 const struct ply_prop *pr = &elems[i].props[j];
                 uint64_t n = 1, v;
-                if (pr->count.size) {
-                    if ((size_t)(qend - q) < (size_t)pr->count.size ||
-                        !ply_read_uint(q, pr->count, fmt, &n))
-                        return ply_bad(path, d, "its PLY data ends early or has a bad list count");
-                    q += pr->count.size;
-                }
-                if (n > (uint64_t)(qend - q) / (uint64_t)pr->item.size)
+                double x;
+                if (pr->count.size && !(ply_next(&r, pr->count, &x) && ply_uint(x, &n)))
+                    return ply_bad(path, d, "its PLY data ends early or has a bad list count");
+                if (fmt != PLY_ASCII && n > (uint64_t)(r.end - r.q) / (uint64_t)pr->item.size)
                     return ply_bad(path, d, "its PLY data is shorter than its header declares");
-                if (pr->is_index)
-                    for (uint64_t r = 0; r < n; ++r) {
-                        if (!ply_read_uint(q + r * (uint64_t)pr->item.size, pr->item, fmt, &v) ||
-                            v >= nverts)
-                            return drt_diag_set(d, DRT_ERR_SCENE, path, 0, 0,
-                                                "mesh file '%s': a face index is out of range for %llu vertices",
-                                                path, (unsigned long long)nverts);
-                    }
-                q += n * (uint64_t)pr->item.size;
+                for (uint64_t q = 0; q < n; ++q) {
+                    if (!ply_next(&r, pr->item, &x))
+                        return ply_bad(path, d, "its PLY data ends early or is not numeric");
+                    if (pr->is_index && !(ply_uint(x, &v) && v < nverts))
+                        return drt_diag_set(d, DRT_ERR_SCENE, path, 0, 0,
+                                            "mesh file '%s': index %.17g out of range for %llu vertices", path, x,
+                                            (unsigned long long)nverts);
+                }
             }
     }
     return DRT_OK;
@@ -461,56 +434,6 @@ static bool is_ply(const char *path, FILE *f)
  * check_ply accepted is simple to read directly: the vertices' positions,
  * normals and uvs as floats, and every face as a fan (0, k, k+1), as the
  * Assimp path does, straight into the drt_mesh arrays. */
-
-struct ply_reader {
-    enum ply_format fmt;
-    const unsigned char *q, *end;
-};
-
-/* The next value as a double; false at the end of the data. */
-static bool ply_next(struct ply_reader *r, struct ply_type t, double *out)
-{
-    if (r->fmt == PLY_ASCII) {
-        struct ply_cursor c = {(const char *)r->q, (const char *)r->end};
-        while (c.p < c.end && (*c.p == ' ' || *c.p == '\t' || *c.p == '\r' || *c.p == '\n'))
-            ++c.p;
-        const char *s = c.p;
-        while (c.p < c.end && !(*c.p == ' ' || *c.p == '\t' || *c.p == '\r' || *c.p == '\n'))
-            ++c.p;
-        size_t n = (size_t)(c.p - s);
-        char buf[64];
-        if (n == 0 || n >= sizeof buf)
-            return false;
-        memcpy(buf, s, n);
-        buf[n] = '\0';
-        *out = strtod(buf, NULL);
-        r->q = (const unsigned char *)c.p;
-        return true;
-    }
-    if ((size_t)(r->end - r->q) < (size_t)t.size)
-        return false;
-    unsigned char b[8];
-    for (int i = 0; i < t.size; ++i)
-        b[i] = r->fmt == PLY_BE ? r->q[t.size - 1 - i] : r->q[i];
-    r->q += t.size;
-    if (t.is_float) {
-        if (t.size == 4) {
-            float f;
-            memcpy(&f, b, 4);
-            *out = f;
-        } else {
-            memcpy(out, b, 8);
-        }
-        return true;
-    }
-    uint64_t v = 0;
-    for (int i = t.size - 1; i >= 0; --i)
-        v = (v << 8) | b[i];
-    if (t.is_signed && t.size < 8 && (v >> (8 * t.size - 1)) & 1)
-        v |= ~(uint64_t)0 << (8 * t.size); /* sign-extend */
-    *out = t.is_signed ? (double)(int64_t)v : (double)v;
-    return true;
-}
 
 static drt_status read_ply(const char *path, const char *data, size_t size, const struct ply_header *h,
                            struct drt_mesh *out, struct drt_diag *d)
