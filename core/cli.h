@@ -22,6 +22,9 @@ int drt_cli_fail(int status, const struct drt_diag *d);
 /* Shared argument helpers (core/cli_util.c); errors are printed (rank 0). */
 #include <stddef.h>
 #include <stdint.h>
+/* printf to stderr on rank 0 only: every rank parses the same command line,
+ * so usage errors are the same on all of them. */
+void drt_cli_say(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 /* v as an integer in [lo, hi] into *out; -1 with a message naming flag. */
 int drt_cli_int(const char *flag, const char *v, int lo, int hi, int *out);
 /* --effects LIST (comma names, all, none) to a mask over drt_effects; -1 on an unknown name. */

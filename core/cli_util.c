@@ -12,9 +12,7 @@
 #include "cli.h"
 #include "dist.h"
 
-/* Errors go to stderr on rank 0 only (every rank parses the same line). */
-static void say(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
-static void say(const char *fmt, ...)
+void drt_cli_say(const char *fmt, ...)
 {
     if (drt_dist_rank() != 0)
         return;
@@ -30,7 +28,7 @@ int drt_cli_int(const char *flag, const char *v, int lo, int hi, int *out)
     errno = 0;
     long x = v ? strtol(v, &end, 10) : 0;
     if (!v || errno || *end || end == v || x < lo || x > hi) {
-        say("drt: error: %s needs an integer in [%d, %d], got '%s'\n", flag, lo, hi, v ? v : "");
+        drt_cli_say("drt: error: %s needs an integer in [%d, %d], got '%s'\n", flag, lo, hi, v ? v : "");
         return -1;
     }
     *out = (int)x;
@@ -54,16 +52,16 @@ int drt_cli_effects(const char *list, uint64_t *mask)
         size_t len = end ? (size_t)(end - p) : strlen(p);
         char tok[64];
         if (len == 0) {
-            say("drt: error: --effects '%s' has an empty effect name (no effect at all is 'none')\n", list);
+            drt_cli_say("drt: error: --effects '%s' has an empty effect name (no effect at all is 'none')\n", list);
             return -1;
         }
         snprintf(tok, sizeof tok, "%.*s", (int)(len < sizeof tok ? len : sizeof tok - 1), p);
         int e = len < sizeof tok ? drt_effect_find(tok) : -1;
         if (e < 0) {
-            say("drt: error: unknown effect '%s'; effects are:", tok);
+            drt_cli_say("drt: error: unknown effect '%s'; effects are:", tok);
             for (int i = 0; drt_effects[i]; i++)
-                say(" %s", drt_effects[i]->name);
-            say(", all, none\n");
+                drt_cli_say(" %s", drt_effects[i]->name);
+            drt_cli_say(", all, none\n");
             return -1;
         }
         *mask |= (uint64_t)1 << e;

@@ -9,7 +9,6 @@
 #include <errno.h>
 #include <signal.h>
 #include <limits.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -27,17 +26,6 @@
 
 #define MAX_OUTPUTS 8
 
-/* Usage errors are the same on every rank: rank 0 prints them. */
-static void say(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
-static void say(const char *fmt, ...)
-{
-    if (drt_dist_rank() != 0)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vfprintf(stderr, fmt, ap);
-    va_end(ap);
-}
 
 /* A failure every rank agreed on: rank 0 prints it, every rank exits alike. */
 static int fail(drt_status st, const struct drt_diag *d)
@@ -141,7 +129,7 @@ static int write_stats(const char *path, const struct drt_render_stats *s, const
     snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
     FILE *f = fopen(tmp, "w");
     if (!f) {
-        say("drt: error: cannot write '%s': %s\n", path, strerror(errno));
+        drt_cli_say("drt: error: cannot write '%s': %s\n", path, strerror(errno));
         return -1;
     }
     uint64_t total = 0;
@@ -158,7 +146,7 @@ static int write_stats(const char *path, const struct drt_render_stats *s, const
             (unsigned long long)s->bad_samples, s->build_seconds, s->seconds,
             s->seconds > 0 ? (double)total / s->seconds * 1e-6 : 0.0);
     if (fclose(f) != 0 || rename(tmp, path) != 0) {
-        say("drt: error: cannot write '%s': %s\n", path, strerror(errno));
+        drt_cli_say("drt: error: cannot write '%s': %s\n", path, strerror(errno));
         remove(tmp);
         return -1;
     }
@@ -182,7 +170,7 @@ int drt_cmd_render(int argc, char **argv)
             return 0;
         } else if (!strcmp(a, "-o") && v) {
             if (nout == MAX_OUTPUTS) {
-                say("drt: error: at most %d outputs\n", MAX_OUTPUTS);
+                drt_cli_say("drt: error: at most %d outputs\n", MAX_OUTPUTS);
                 return 2;
             }
             outputs[nout++] = v;
@@ -223,7 +211,7 @@ int drt_cmd_render(int argc, char **argv)
             i++;
         } else if (!strcmp(a, "--aov") && v) {
             if (strcmp(v, "variance")) {
-                say("drt: error: unknown --aov '%s' (known: variance)\n", v);
+                drt_cli_say("drt: error: unknown --aov '%s' (known: variance)\n", v);
                 return 2;
             }
             o.variance = true;
@@ -252,7 +240,7 @@ int drt_cmd_render(int argc, char **argv)
             char *end;
             o.checkpoint_every = strtod(v, &end);
             if (*end || !(o.checkpoint_every > 0)) {
-                say("drt: error: --checkpoint-every needs a positive number of seconds, got '%s'\n", v);
+                drt_cli_say("drt: error: --checkpoint-every needs a positive number of seconds, got '%s'\n", v);
                 return 2;
             }
             i++;
@@ -261,12 +249,12 @@ int drt_cmd_render(int argc, char **argv)
         } else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) {
             quiet = true;
         } else if (a[0] == '-') {
-            say("drt: error: unknown or incomplete option '%s' (drt render --help)\n", a);
+            drt_cli_say("drt: error: unknown or incomplete option '%s' (drt render --help)\n", a);
             return 2;
         } else if (!scene_path) {
             scene_path = a;
         } else {
-            say("drt: error: more than one scene given ('%s', '%s')\n", scene_path, a);
+            drt_cli_say("drt: error: more than one scene given ('%s', '%s')\n", scene_path, a);
             return 2;
         }
     }
@@ -278,10 +266,10 @@ int drt_cmd_render(int argc, char **argv)
     if (quiet)
         drt_log_set_level(DRT_LOG_ERROR);
     if (sampler_name && !(o.sampler = drt_sampler_find(sampler_name))) {
-        say("drt: error: unknown sampler '%s'; samplers are:", sampler_name);
+        drt_cli_say("drt: error: unknown sampler '%s'; samplers are:", sampler_name);
         for (int i = 0; drt_samplers[i]; i++)
-            say(" %s", drt_samplers[i]->name);
-        say("\n");
+            drt_cli_say(" %s", drt_samplers[i]->name);
+        drt_cli_say("\n");
         return 2;
     }
     uint64_t fx = 0;

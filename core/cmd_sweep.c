@@ -36,7 +36,6 @@
 #include <errno.h>
 #include <limits.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -58,17 +57,6 @@
 #define MAX_SAMPLERS 32
 #define REF_SEED_OFFSET 0x9E3779B9u /* the reference's seed is the sweep's plus this */
 
-/* Usage errors are the same on every rank: rank 0 prints them. */
-static void say(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
-static void say(const char *fmt, ...)
-{
-    if (drt_dist_rank() != 0)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vfprintf(stderr, fmt, ap);
-    va_end(ap);
-}
 
 /* A failure every rank agreed on: rank 0 prints it, every rank exits alike. */
 static int fail(drt_status st, const struct drt_diag *d)
@@ -120,7 +108,7 @@ static int parse_spp_list(const char *list, int *out, int *n)
     for (char *save = NULL, *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
         if (!strcmp(tok, "...")) {
             if (m < 2 || ellipsis) {
-                say("drt: error: --spp '%s': '...' needs two values before it\n", list);
+                drt_cli_say("drt: error: --spp '%s': '...' needs two values before it\n", list);
                 return -1;
             }
             ellipsis = true;
@@ -135,7 +123,7 @@ static int parse_spp_list(const char *list, int *out, int *n)
              * (1,3,...,9). */
             int a = out[m - 2], b = out[m - 1];
             if (b <= a) {
-                say("drt: error: --spp '%s': the values before '...' must increase\n", list);
+                drt_cli_say("drt: error: --spp '%s': the values before '...' must increase\n", list);
                 return -1;
             }
             bool geometric = false;
@@ -146,7 +134,7 @@ static int parse_spp_list(const char *list, int *out, int *n)
                 geometric = x == v;
             }
             if (!geometric && (v - b) % (b - a) != 0) {
-                say("drt: error: --spp '%s': %d continues %d,%d neither by their ratio nor by their step\n",
+                drt_cli_say("drt: error: --spp '%s': %d continues %d,%d neither by their ratio nor by their step\n",
                         list, v, a, b);
                 return -1;
             }
@@ -155,7 +143,7 @@ static int parse_spp_list(const char *list, int *out, int *n)
                 if (x >= v)
                     break;
                 if (m == MAX_SPPS) {
-                    say("drt: error: --spp '%s': more than %d values\n", list, MAX_SPPS);
+                    drt_cli_say("drt: error: --spp '%s': more than %d values\n", list, MAX_SPPS);
                     return -1;
                 }
                 out[m++] = (int)x;
@@ -163,13 +151,13 @@ static int parse_spp_list(const char *list, int *out, int *n)
             ellipsis = false;
         }
         if (m == MAX_SPPS) {
-            say("drt: error: --spp '%s': more than %d values\n", list, MAX_SPPS);
+            drt_cli_say("drt: error: --spp '%s': more than %d values\n", list, MAX_SPPS);
             return -1;
         }
         out[m++] = v;
     }
     if (ellipsis || m == 0) {
-        say("drt: error: --spp '%s' needs a list of sample counts, e.g. 1,2,...,256\n", list);
+        drt_cli_say("drt: error: --spp '%s' needs a list of sample counts, e.g. 1,2,...,256\n", list);
         return -1;
     }
     qsort(out, (size_t)m, sizeof *out, cmp_int);
@@ -195,10 +183,10 @@ static int parse_sampler_list(const char *list, const struct drt_sampler **out, 
     for (char *save = NULL, *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
         const struct drt_sampler *s = drt_sampler_find(tok);
         if (!s) {
-            say("drt: error: unknown sampler '%s'; samplers are:", tok);
+            drt_cli_say("drt: error: unknown sampler '%s'; samplers are:", tok);
             for (int i = 0; drt_samplers[i]; i++)
-                say(" %s", drt_samplers[i]->name);
-            say(", all\n");
+                drt_cli_say(" %s", drt_samplers[i]->name);
+            drt_cli_say(", all\n");
             return -1;
         }
         bool dup = false;
@@ -207,7 +195,7 @@ static int parse_sampler_list(const char *list, const struct drt_sampler **out, 
         if (dup)
             continue;
         if (m == MAX_SAMPLERS) {
-            say("drt: error: at most %d samplers\n", MAX_SAMPLERS);
+            drt_cli_say("drt: error: at most %d samplers\n", MAX_SAMPLERS);
             return -1;
         }
         out[m++] = s;
@@ -749,18 +737,18 @@ int drt_cmd_sweep(int argc, char **argv)
         } else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) {
             quiet = true;
         } else if (a[0] == '-') {
-            say("drt: error: unknown or incomplete option '%s' (drt sweep --help)\n", a);
+            drt_cli_say("drt: error: unknown or incomplete option '%s' (drt sweep --help)\n", a);
             return 2;
         } else if (!scene_path) {
             scene_path = a;
         } else {
-            say("drt: error: more than one scene given ('%s', '%s')\n", scene_path, a);
+            drt_cli_say("drt: error: more than one scene given ('%s', '%s')\n", scene_path, a);
             return 2;
         }
     }
     if (!scene_path || !dir) {
         if (scene_path)
-            say("drt: error: sweep needs an output directory: -o DIR\n");
+            drt_cli_say("drt: error: sweep needs an output directory: -o DIR\n");
         if (drt_dist_rank() == 0)
             sweep_usage(stderr);
         return 2;

@@ -50,6 +50,7 @@
 #include <unistd.h>
 
 #include "../core/accel.h"
+#include "../core/cli.h"
 #include "../effects/effect.h"
 #include "../core/log.h"
 #include "../core/render.h"
@@ -292,18 +293,6 @@ static long long geometry_bytes(const struct drt_scene *s, uint64_t *ntris)
     return b;
 }
 
-static void effects_string(uint64_t mask, char *buf, size_t len)
-{
-    buf[0] = 0;
-    for (int i = 0; drt_effects[i]; i++)
-        if (mask >> i & 1) {
-            size_t n = strlen(buf);
-            snprintf(buf + n, len - n, "%s%s", n ? "," : "", drt_effects[i]->name);
-        }
-    if (!buf[0])
-        snprintf(buf, len, "none");
-}
-
 /* ---- the children -------------------------------------------------------- */
 
 struct config {
@@ -428,7 +417,7 @@ static void child_time(const struct bench_scene *bs, const struct config *cfg, s
     r->geom_bytes = geometry_bytes(scene, &r->ntris);
     r->nshapes = (uint64_t)scene->nshapes;
     snprintf(r->sampler, sizeof r->sampler, "%s", o.sampler->name);
-    effects_string(o.effects, r->effects, sizeof r->effects);
+    drt_cli_effects_string(o.effects, r->effects, sizeof r->effects);
     int ncpu = cpu_count();
     r->nthr = ncpu > 1 ? 2 : 1;
     for (int ti = 0; ti < r->nthr; ti++) {
