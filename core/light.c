@@ -220,6 +220,7 @@ drt_status drt_lights_create(const struct drt_scene *scene, struct drt_light_set
                 l->env_h = ld->env_h;
                 l->latlong = ld->latlong;
                 l->world_from_light = ld->world_from_light;
+                l->light_from_world = drt_xform_inverse(&ld->world_from_light);
                 l->I = ld->env_mean;
                 if (!env_distribution(l)) {
                     drt_lights_destroy(out);
@@ -359,18 +360,26 @@ bool drt_light_sample_collapsed(const struct drt_light *l, drt_vec3 p, struct dr
     return false;
 }
 
+/* World direction w (any length) in the light's space, unit; false when
+ * it has none. */
+static bool to_light(const struct drt_light *l, drt_vec3 w, drt_vec3 *d)
+{
+    drt_vec3 v = drt_xform_vector(&l->light_from_world, w);
+    float len = drt_length(v);
+    if (!(len > 0) || !isfinite(len))
+        return false;
+    *d = drt_mul(v, 1 / len);
+    return true;
+}
+
 drt_rgb drt_light_env(const struct drt_light *l, drt_vec3 w)
 {
+    drt_vec3 d;
     if (!l->env)
         return l->I;
-    /* world to light space: the inverse of the light's CTM, on a direction */
-    const float(*m)[4] = l->world_from_light.inv;
-    drt_vec3 d = drt_v3(m[0][0] * w.x + m[0][1] * w.y + m[0][2] * w.z, m[1][0] * w.x + m[1][1] * w.y + m[1][2] * w.z,
-                        m[2][0] * w.x + m[2][1] * w.y + m[2][2] * w.z);
-    float len = drt_length(d);
-    if (!(len > 0) || !isfinite(len))
+    if (!to_light(l, w, &d))
         return drt_rgb_all(0);
-    return drt_envmap_lookup(l->env, l->env_w, l->env_h, l->latlong, drt_mul(d, 1 / len));
+    return drt_envmap_lookup(l->env, l->env_w, l->env_h, l->latlong, d);
 }
 
 /* The bin of u in an n-bin CDF c (c[0] = 0, c[n] = 1) with a nonempty
@@ -395,20 +404,11 @@ static int cdf_find(const float *c, int n, float u, float *t)
 /* Solid-angle pdf of light-space unit direction d under density f on the square. */
 static float env_pdf_light(const struct drt_light *l, drt_vec3 d)
 {
-    drt_vec2 st;
-    float jac;
-    if (l->latlong) {
-        float phi = atan2f(d.y, d.x);
-        phi = phi < 0 ? phi + 2 * DRT_PI : phi;
-        float theta = acosf(drt_clampf(d.z, -1, 1)), s = sinf(theta);
-        if (!(s > 0))
-            return 0;
-        st = drt_v2(phi / (2 * DRT_PI), theta / DRT_PI);
-        jac = 2 * DRT_PI * DRT_PI * s;
-    } else {
-        st = drt_equal_area_sphere_to_square(d);
-        jac = 4 * DRT_PI;
-    }
+    drt_vec2 st = drt_envmap_st(d, l->latlong);
+    /* dw = jac ds dt: 4 pi on the equal-area square, 2 pi^2 sin(theta) on a lat-long map */
+    float jac = l->latlong ? 2 * DRT_PI * DRT_PI * sinf(DRT_PI * st.y) : 4 * DRT_PI;
+    if (!(jac > 0))
+        return 0;
     int x = (int)(st.x * (float)l->env_w), y = (int)(st.y * (float)l->env_h);
     x = x < 0 ? 0 : x >= l->env_w ? l->env_w - 1 : x;
     y = y < 0 ? 0 : y >= l->env_h ? l->env_h - 1 : y;
@@ -440,13 +440,8 @@ drt_vec3 drt_light_env_sample(const struct drt_light *l, drt_vec2 u, float *pdf)
 
 float drt_light_env_pdf(const struct drt_light *l, drt_vec3 w)
 {
+    drt_vec3 d;
     if (!l->env_f)
         return 1 / (4 * DRT_PI);
-    const float(*m)[4] = l->world_from_light.inv;
-    drt_vec3 d = drt_v3(m[0][0] * w.x + m[0][1] * w.y + m[0][2] * w.z, m[1][0] * w.x + m[1][1] * w.y + m[1][2] * w.z,
-                        m[2][0] * w.x + m[2][1] * w.y + m[2][2] * w.z);
-    float len = drt_length(d);
-    if (!(len > 0) || !isfinite(len))
-        return 0;
-    return env_pdf_light(l, drt_mul(d, 1 / len));
+    return to_light(l, w, &d) ? env_pdf_light(l, d) : 0;
 }

@@ -50,7 +50,7 @@ struct drt_light {
     const float *env;
     int env_w, env_h;
     bool latlong;
-    struct drt_xform world_from_light;
+    struct drt_xform world_from_light, light_from_world;
     /* Its sampling density, piecewise constant over the map's pixels (NULL
      * for a map of one value, which is sampled uniformly): the marginal CDF
      * of rows (env_h + 1) and each row's CDF (env_h x (env_w + 1)), owned by
@@ -86,18 +86,18 @@ struct drt_light_sample {
  * outside a spot cone, an infinite light).  pdf = 1, delta = true. */
 bool drt_light_sample_collapsed(const struct drt_light *l, drt_vec3 p, struct drt_light_sample *out);
 
-/* Radiance emitted by area light l at point q with surface normal n toward
- * direction w (unit, pointing away from the emitter). */
 /* Radiance of an infinite light arriving from direction -w, i.e. seen
  * along world direction w (need not be unit): its map's, or I. */
 drt_rgb drt_light_env(const struct drt_light *l, drt_vec3 w);
 /* A world direction toward an infinite light for u in [0,1)^2, and its
- * solid-angle pdf: by the map's luminance when it has a density (the pixel
+ * solid-angle pdf: by the map's brightness when it has a density (the pixel
  * by the 2D CDF, then uniform in it), else uniform on the sphere.
  * drt_light_env_pdf is the same pdf for any unit direction. */
 drt_vec3 drt_light_env_sample(const struct drt_light *l, drt_vec2 u, float *pdf);
 float drt_light_env_pdf(const struct drt_light *l, drt_vec3 w);
 
+/* Radiance emitted by area light l at point q with surface normal n toward
+ * direction w (unit, pointing away from the emitter). */
 static inline drt_rgb drt_light_le(const struct drt_light *l, drt_vec3 n, drt_vec3 w)
 {
     float c = drt_dot(n, w);

@@ -203,63 +203,56 @@ drt_vec3 drt_envmap_dir(drt_vec2 st, bool latlong)
     return drt_v3(sinf(theta) * cosf(phi), sinf(theta) * sinf(phi), cosf(theta));
 }
 
-drt_rgb drt_envmap_lookup(const float *env, int w, int h, bool latlong, drt_vec3 d)
+drt_vec2 drt_envmap_st(drt_vec3 d, bool latlong)
 {
-    if (!latlong) {
-        /* pbrt-v4: the nearest pixel of the square */
-        drt_vec2 st = drt_equal_area_sphere_to_square(d);
-        int x = (int)(st.x * (float)w), y = (int)(st.y * (float)h);
-        x = x < 0 ? 0 : x >= w ? w - 1 : x;
-        y = y < 0 ? 0 : y >= h ? h - 1 : y;
-        const float *p = &env[3 * ((size_t)y * (size_t)w + (size_t)x)];
-        return drt_rgb_make(p[0], p[1], p[2]);
-    }
-    /* pbrt-v3: bilinear, repeating in phi, clamped in theta */
+    if (!latlong)
+        return drt_equal_area_sphere_to_square(d);
     float phi = atan2f(d.y, d.x);
     phi = phi < 0 ? phi + 2 * DRT_PI : phi;
-    float theta = acosf(fmaxf(-1, fminf(1, d.z)));
-    float xs = phi / (2 * DRT_PI) * (float)w - 0.5f, ys = theta / DRT_PI * (float)h - 0.5f;
-    float x0 = floorf(xs), y0 = floorf(ys), fx = xs - x0, fy = ys - y0;
-    drt_rgb c = drt_rgb_all(0);
-    for (int k = 0; k < 4; k++) {
-        long x = (long)x0 + (k & 1), y = (long)y0 + (k >> 1);
-        x = ((x % w) + w) % w;
-        y = y < 0 ? 0 : y >= h ? h - 1 : y;
-        const float *p = &env[3 * ((size_t)y * (size_t)w + (size_t)x)];
-        float wk = ((k & 1) ? fx : 1 - fx) * ((k >> 1) ? fy : 1 - fy);
-        c = drt_rgb_add(c, drt_rgb_scale(drt_rgb_make(p[0], p[1], p[2]), wk));
-    }
-    return c;
+    return drt_v2(phi / (2 * DRT_PI), acosf(fmaxf(-1, fminf(1, d.z))) / DRT_PI);
 }
 
-/* Texel (x, y) under the wrap mode; false for black outside the image. */
-static bool texel(const struct drt_texture *t, long x, long y, drt_rgb *out)
+/* Pixel (x, y) of an RGB image of w x h, each axis under its wrap mode:
+ * black outside the image for DRT_WRAP_BLACK. */
+static drt_rgb fetch(const float *px, int w, int h, long x, long y, enum drt_tex_wrap wx, enum drt_tex_wrap wy)
 {
-    switch (t->wrap) {
-    case DRT_WRAP_REPEAT:
-        x %= t->w;
-        y %= t->h;
-        x += x < 0 ? t->w : 0;
-        y += y < 0 ? t->h : 0;
-        break;
-    case DRT_WRAP_CLAMP:
-        x = x < 0 ? 0 : x >= t->w ? t->w - 1 : x;
-        y = y < 0 ? 0 : y >= t->h ? t->h - 1 : y;
-        break;
-    case DRT_WRAP_BLACK:
-        if (x < 0 || y < 0 || x >= t->w || y >= t->h)
-            return false;
-        break;
+    const long n[2] = {w, h};
+    const enum drt_tex_wrap wrap[2] = {wx, wy};
+    long c[2] = {x, y};
+    for (int a = 0; a < 2; a++) {
+        if (wrap[a] == DRT_WRAP_REPEAT) {
+            c[a] %= n[a];
+            c[a] += c[a] < 0 ? n[a] : 0;
+        } else if (wrap[a] == DRT_WRAP_CLAMP) {
+            c[a] = c[a] < 0 ? 0 : c[a] >= n[a] ? n[a] - 1 : c[a];
+        } else if (c[a] < 0 || c[a] >= n[a]) {
+            return drt_rgb_all(0);
+        }
     }
-    const float *p = &t->px[3 * ((size_t)y * (size_t)t->w + (size_t)x)];
-    *out = drt_rgb_make(p[0], p[1], p[2]);
-    return true;
+    const float *p = &px[3 * ((size_t)c[1] * (size_t)w + (size_t)c[0])];
+    return drt_rgb_make(p[0], p[1], p[2]);
 }
 
-static drt_rgb texel_or_black(const struct drt_texture *t, long x, long y)
+/* Bilinear interpolation at (x, y) in pixel units, pixel centres at
+ * half-integers (pbrt's Image::Bilerp). */
+static drt_rgb bilerp(const float *px, int w, int h, double x, double y, enum drt_tex_wrap wx, enum drt_tex_wrap wy)
 {
-    drt_rgb c;
-    return texel(t, x, y, &c) ? c : drt_rgb_all(0);
+    double xs = x - 0.5, ys = y - 0.5, x0 = floor(xs), y0 = floor(ys);
+    float fx = (float)(xs - x0), fy = (float)(ys - y0);
+    long xi = (long)x0, yi = (long)y0;
+    drt_rgb c00 = fetch(px, w, h, xi, yi, wx, wy), c10 = fetch(px, w, h, xi + 1, yi, wx, wy);
+    drt_rgb c01 = fetch(px, w, h, xi, yi + 1, wx, wy), c11 = fetch(px, w, h, xi + 1, yi + 1, wx, wy);
+    return drt_rgb_add(drt_rgb_add(drt_rgb_scale(c00, (1 - fx) * (1 - fy)), drt_rgb_scale(c10, fx * (1 - fy))),
+                       drt_rgb_add(drt_rgb_scale(c01, (1 - fx) * fy), drt_rgb_scale(c11, fx * fy)));
+}
+
+drt_rgb drt_envmap_lookup(const float *env, int w, int h, bool latlong, drt_vec3 d)
+{
+    drt_vec2 st = drt_envmap_st(d, latlong);
+    if (!latlong) /* pbrt-v4: the nearest pixel of the square */
+        return fetch(env, w, h, (long)(st.x * (float)w), (long)(st.y * (float)h), DRT_WRAP_CLAMP, DRT_WRAP_CLAMP);
+    /* pbrt-v3: bilinear, repeating in phi, clamped in theta */
+    return bilerp(env, w, h, (double)st.x * w, (double)st.y * h, DRT_WRAP_REPEAT, DRT_WRAP_CLAMP);
 }
 
 /* A coordinate in texels, kept where long arithmetic is exact: repeat
@@ -280,18 +273,8 @@ drt_rgb drt_texture_image_eval(const struct drt_texture *t, drt_vec2 uv)
         return t->value;
     double s = (double)uv.x * t->uscale + t->udelta, tt = (double)uv.y * t->vscale + t->vdelta;
     double x = fold(s * t->w, t->w, t->wrap), y = fold((1 - tt) * t->h, t->h, t->wrap);
-    drt_rgb c;
-    if (t->nearest) {
-        c = texel_or_black(t, (long)floor(x), (long)floor(y));
-    } else {
-        double xs = x - 0.5, ys = y - 0.5, x0 = floor(xs), y0 = floor(ys);
-        float fx = (float)(xs - x0), fy = (float)(ys - y0);
-        long xi = (long)x0, yi = (long)y0;
-        drt_rgb c00 = texel_or_black(t, xi, yi), c10 = texel_or_black(t, xi + 1, yi);
-        drt_rgb c01 = texel_or_black(t, xi, yi + 1), c11 = texel_or_black(t, xi + 1, yi + 1);
-        c = drt_rgb_add(drt_rgb_add(drt_rgb_scale(c00, (1 - fx) * (1 - fy)), drt_rgb_scale(c10, fx * (1 - fy))),
-                        drt_rgb_add(drt_rgb_scale(c01, (1 - fx) * fy), drt_rgb_scale(c11, fx * fy)));
-    }
+    drt_rgb c = t->nearest ? fetch(t->px, t->w, t->h, (long)floor(x), (long)floor(y), t->wrap, t->wrap)
+                           : bilerp(t->px, t->w, t->h, x, y, t->wrap, t->wrap);
     c = drt_rgb_scale(c, t->scale);
     if (t->invert)
         c = drt_rgb_make(1 - c.r, 1 - c.g, 1 - c.b);
