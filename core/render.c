@@ -358,11 +358,11 @@ static drt_rgb trace(const struct ctx *c, struct tls *t, struct drt_ray *ray, en
     return shade(c, t, ray, hit ? &h : NULL, depth, node, key, beta, org);
 }
 
-/* The camera ray of sample `index` of pixel (px, py), and its filter weight. */
-static void camera_ray(const struct ctx *c, int px, int py, int index, struct drt_ray *r, float *weight)
+/* The camera ray of the sample `key` names (pixel, index), and its filter weight. */
+static void camera_ray(const struct ctx *c, struct drt_sample_key key, struct drt_ray *r, float *weight)
 {
-    struct drt_sample_key key = {(uint32_t)px, (uint32_t)py, (uint32_t)index, 0};
-    struct drt_camera_sample cs = {drt_v2((float)px + 0.5f, (float)py + 0.5f), drt_v2(0, 0), c->camera.shutter_open, 1};
+    struct drt_camera_sample cs = {drt_v2((float)key.px + 0.5f, (float)key.py + 0.5f), drt_v2(0, 0),
+                                   c->camera.shutter_open, 1};
     for (int i = 0; i < c->ncam; i++) {
         float u[DRT_EFFECT_MAX_DIMS];
         draw(c, key, c->cam[i], 0, u);
@@ -459,20 +459,23 @@ static bool render_block(struct ctx *c, struct tls *t, int x0, int y0, int bw, i
     int n = bw * bh;
     struct pixel_acc acc[16];
     memset(acc, 0, sizeof acc);
+    struct drt_sample_key key[16];
+    for (int k = 0; k < n; k++)
+        key[k] = (struct drt_sample_key){(uint32_t)(c->x0 + x0 + k % bw), (uint32_t)(c->y0 + y0 + k / bw), 0, 0};
     for (int i = s0; i < s1; i++) {
         if (stop && *stop)
             return false; /* the tile is left unfinished */
         struct drt_ray r[16];
         struct drt_isect h[16];
         float w[16];
-        for (int k = 0; k < n; k++)
-            camera_ray(c, c->x0 + x0 + k % bw, c->y0 + y0 + k / bw, i, &r[k], &w[k]);
+        for (int k = 0; k < n; k++) {
+            key[k].index = (uint32_t)i;
+            camera_ray(c, key[k], &r[k], &w[k]);
+        }
         unsigned hits = cast_camera(c, t, r, n, h);
         for (int k = 0; k < n; k++) {
-            struct drt_sample_key key = {(uint32_t)(c->x0 + x0 + k % bw), (uint32_t)(c->y0 + y0 + k / bw),
-                                         (uint32_t)i, 0};
             struct origin o = {true, false, false, 0, r[k].o, false};
-            drt_rgb L = shade(c, t, &r[k], hits >> k & 1 ? &h[k] : NULL, 0, 0, key, drt_rgb_all(1), &o);
+            drt_rgb L = shade(c, t, &r[k], hits >> k & 1 ? &h[k] : NULL, 0, 0, key[k], drt_rgb_all(1), &o);
             pixel_add(&acc[k], t, L, w[k]);
         }
     }
@@ -873,23 +876,27 @@ struct replay {
     uint64_t hits;
 };
 
+static struct drt_ray record_ray(const struct drt_ray_record *q)
+{
+    return (struct drt_ray){drt_v3(q->o[0], q->o[1], q->o[2]), drt_v3(q->d[0], q->d[1], q->d[2]), q->tmin, q->tmax,
+                            q->time};
+}
+
 static void *replay_work(void *arg)
 {
     struct replay *rp = arg;
     uint64_t hits = 0;
     for (size_t i = 0; i < rp->log->n; i++) {
         const struct drt_ray_record *q = &rp->log->rec[i];
-        struct drt_ray r = {drt_v3(q->o[0], q->o[1], q->o[2]), drt_v3(q->d[0], q->d[1], q->d[2]), q->tmin, q->tmax,
-                            q->time};
+        struct drt_ray r = record_ray(q);
         if (q->op == 2) {
             /* A camera packet: this record and the op-3 records after it. */
             struct drt_ray pk[16];
             struct drt_isect h[16];
             int n = 0;
             do {
-                q = &rp->log->rec[i + (size_t)n];
-                pk[n++] = (struct drt_ray){drt_v3(q->o[0], q->o[1], q->o[2]), drt_v3(q->d[0], q->d[1], q->d[2]),
-                                           q->tmin, q->tmax, q->time};
+                pk[n] = record_ray(&rp->log->rec[i + (size_t)n]);
+                n++;
             } while (n < 16 && i + (size_t)n < rp->log->n && rp->log->rec[i + (size_t)n].op == 3);
             i += (size_t)n - 1;
             hits += (uint64_t)__builtin_popcount(drt_accel_intersect16(rp->accel, pk, n, h));
