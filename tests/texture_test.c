@@ -32,6 +32,16 @@ static void write_image(const char *path, const float *px, int w, int h)
     cr_assert_eq(drt_image_write(path, px, w, h, 3, NULL, NULL, 0, 0, &d), DRT_OK, "%s", d.msg);
 }
 
+/* Load a scene text (with its images) or fail the test. */
+static struct drt_scene *load_text(const char *text)
+{
+    struct drt_scene *s = NULL;
+    struct drt_diag d = {0};
+    cr_assert_eq(drt_scene_load_string(text, "texture_test", &s, &d), DRT_OK, "%s:%d:%d: %s", d.file, d.line, d.col,
+                 d.msg);
+    return s;
+}
+
 static struct drt_scene *scene_with(const char *texture_params)
 {
     char text[1024];
@@ -40,13 +50,25 @@ static struct drt_scene *scene_with(const char *texture_params)
              "Material \"diffuse\" \"texture reflectance\" \"t\"\n"
              "Shape \"sphere\"\n",
              texture_params);
-    struct drt_scene *s = NULL;
-    struct drt_diag d = {0};
-    cr_assert_eq(drt_scene_load_string(text, "texture_test", &s, &d), DRT_OK, "%s:%d:%d: %s", d.file, d.line, d.col,
-                 d.msg);
+    struct drt_scene *s = load_text(text);
     cr_assert_eq(s->ntextures, 1);
     cr_assert_not_null(s->textures[0].px, "the image was loaded");
     return s;
+}
+
+/* Render s with these effects, spp, seed and sampler (NULL: the scene's). */
+static void render_with(const struct drt_scene *s, uint64_t effects, int spp, uint32_t seed, const char *sampler,
+                        struct drt_image *img)
+{
+    struct drt_render_opts o;
+    drt_render_opts_default(&o);
+    o.effects = effects;
+    o.spp = spp;
+    o.seed = seed;
+    o.sampler = sampler ? drt_sampler_find(sampler) : NULL;
+    struct drt_render_stats st;
+    struct drt_diag d = {0};
+    cr_assert_eq(drt_render(s, &o, img, &st, &d), DRT_OK, "%s", d.msg);
 }
 
 static double srgb_decode(double c) { return c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4); }
@@ -165,16 +187,9 @@ Test(texture, rendered_upright_under_an_environment)
              "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-1 -1 0  1 -1 0  1 1 0  -1 1 0]"
              " \"point2 uv\" [0 0  1 0  1 1  0 1]\n",
              L, L, L);
-    struct drt_scene *s = NULL;
-    struct drt_diag d = {0};
-    cr_assert_eq(drt_scene_load_string(text, "texture_test", &s, &d), DRT_OK, "%s", d.msg);
-    struct drt_render_opts o;
-    drt_render_opts_default(&o);
-    o.effects = 0;
-    o.spp = 1;
+    struct drt_scene *s = load_text(text);
     struct drt_image img;
-    struct drt_render_stats st;
-    cr_assert_eq(drt_render(s, &o, &img, &st, &d), DRT_OK, "%s", d.msg);
+    render_with(s, 0, 1, 0, NULL, &img);
     for (int j = 0; j < 8; j++)
         for (int i = 0; i < 8; i++) {
             const float *p = &img.px[((size_t)j * 8 + (size_t)i) * 3];
@@ -279,20 +294,9 @@ static double floor_under(const char *light_prefix, const char *light_params)
              "Material \"diffuse\" \"rgb reflectance\" [0.5 0.5 0.5]\n"
              "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-50 -50 0  50 -50 0  50 50 0  -50 50 0]\n",
              light_prefix, light_params);
-    struct drt_scene *s = NULL;
-    struct drt_diag d = {0};
-    cr_assert_eq(drt_scene_load_string(text, "texture_test", &s, &d), DRT_OK, "%s", d.msg);
-    struct drt_render_opts o;
-    drt_render_opts_default(&o);
-    for (int i = 0; drt_effects[i]; i++)
-        if (!strcmp(drt_effects[i]->name, "area"))
-            o.effects |= 1ull << i;
-    o.spp = 1024;
-    o.seed = 5;
-    o.sampler = drt_sampler_find("sobol");
+    struct drt_scene *s = load_text(text);
     struct drt_image img;
-    struct drt_render_stats st;
-    cr_assert_eq(drt_render(s, &o, &img, &st, &d), DRT_OK, "%s", d.msg);
+    render_with(s, (uint64_t)1 << drt_effect_find("area"), 1024, 5, "sobol", &img);
     double mean = 0;
     for (int i = 0; i < 64 * 3; i++)
         mean += img.px[i];
@@ -334,15 +338,8 @@ Test(texture, constant_environment_map_is_the_uniform_light)
                  "Material \"diffuse\"\n"
                  "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-5 -0.5 -5  -5 -0.5 5  5 -0.5 5  5 -0.5 -5]\n",
                  lights[k]);
-        struct drt_scene *s = NULL;
-        struct drt_diag d = {0};
-        cr_assert_eq(drt_scene_load_string(text, "texture_test", &s, &d), DRT_OK, "%s", d.msg);
-        struct drt_render_opts o;
-        drt_render_opts_default(&o);
-        o.effects = drt_render_wanted_effects(s);
-        o.spp = 4;
-        struct drt_render_stats st;
-        cr_assert_eq(drt_render(s, &o, &img[k], &st, &d), DRT_OK, "%s", d.msg);
+        struct drt_scene *s = load_text(text);
+        render_with(s, drt_render_wanted_effects(s), 4, 0, NULL, &img[k]);
         drt_scene_destroy(s);
     }
     cr_expect(memcmp(img[0].px, img[1].px, 16 * 12 * 3 * sizeof(float)) == 0, "map and uniform light differ");
@@ -455,18 +452,10 @@ Test(texture, roughness_map_drives_the_lobe)
                  "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-1 -1 0  1 -1 0  1 1 0  -1 1 0]"
                  " \"point2 uv\" [0 0  1 0  1 1  0 1]\n",
                  mats[k]);
-        struct drt_scene *s = NULL;
-        struct drt_diag d = {0};
-        cr_assert_eq(drt_scene_load_string(text, "texture_test", &s, &d), DRT_OK, "%s", d.msg);
+        struct drt_scene *s = load_text(text);
         if (k == 0)
             cr_assert(s->materials[s->nmaterials - 1].uroughness_tex >= 0, "the roughness is the texture");
-        struct drt_render_opts o;
-        drt_render_opts_default(&o);
-        o.effects = drt_render_wanted_effects(s);
-        o.spp = 16;
-        o.seed = 9;
-        struct drt_render_stats st;
-        cr_assert_eq(drt_render(s, &o, &img[k], &st, &d), DRT_OK, "%s", d.msg);
+        render_with(s, drt_render_wanted_effects(s), 16, 9, NULL, &img[k]);
         drt_scene_destroy(s);
     }
     /* image left is world -x: uv.x < 0.5, the texel of roughness 0 */
