@@ -48,6 +48,12 @@
  * this large sends ordinary rays beyond COORD_LIMIT. */
 #define INSTANCE_INVERSE_LIMIT 1e12
 
+/* Every coordinate within COORD_LIMIT (false for NaN). */
+static bool within_limit(drt_vec3 v)
+{
+    return fabsf(v.x) <= COORD_LIMIT && fabsf(v.y) <= COORD_LIMIT && fabsf(v.z) <= COORD_LIMIT;
+}
+
 /* ======================================================================
  * Memory: a bump allocator, and the scene's private storage
  * ====================================================================== */
@@ -2221,6 +2227,17 @@ static drt_status check_mapping(struct parser *P, struct plist *pl, struct drt_t
     return p_float(P, pl, "vdelta", 0, &t->vdelta, NULL);
 }
 
+/* A texture named `name` at loc with pbrt's defaults: a constant, unit
+ * mapping scales, scale 1. */
+static drt_status texture_defaults(struct parser *P, const char *name, struct drt_loc loc, struct drt_texture *t)
+{
+    memset(t, 0, sizeof *t);
+    t->kind = DRT_TEX_CONSTANT;
+    t->loc = loc;
+    t->uscale = t->vscale = t->scale = 1;
+    return copy_name(P, t->name, sizeof t->name, name, loc, "texture name");
+}
+
 /* The file and parameters of an imagemap texture (spectrum or float) into *t. */
 static drt_status parse_imagemap(struct parser *P, const char *name, struct plist *pl, struct drt_loc loc,
                                  struct drt_texture *t)
@@ -2283,11 +2300,7 @@ static drt_status do_texture_spectrum(struct parser *P, const char *name, const 
                                       struct plist *pl, struct drt_loc loc)
 {
     struct drt_texture t;
-    memset(&t, 0, sizeof t);
-    t.kind = DRT_TEX_CONSTANT;
-    t.loc = loc;
-    t.uscale = t.vscale = t.scale = 1;
-    TRY(copy_name(P, t.name, sizeof t.name, name, loc, "texture name"));
+    TRY(texture_defaults(P, name, loc, &t));
     if (strcmp(cls, "constant") == 0) {
         TRY(p_color(P, pl, "value", U_UNBOUNDED, drt_rgb_all(1), false, &t.value, NULL, NULL));
     } else if (strcmp(cls, "checkerboard") == 0) {
@@ -2334,12 +2347,9 @@ static drt_status do_texture_float(struct parser *P, const char *name, const cha
          * textures have separate names), read with the others; its
          * channel 0 is the value.  Only roughness parameters use it. */
         struct drt_texture t;
-        memset(&t, 0, sizeof t);
+        TRY(texture_defaults(P, name, loc, &t));
         t.kind = DRT_TEX_IMAGEMAP;
         t.value = drt_rgb_all(0.5f);
-        t.loc = loc;
-        t.uscale = t.vscale = t.scale = 1;
-        TRY(copy_name(P, t.name, sizeof t.name, name, loc, "texture name"));
         TRY(parse_imagemap(P, name, pl, loc, &t));
         struct drt_scene *s = P->s;
         if (!grow((void **)&s->textures, &P->cap_textures, s->ntextures + 1, sizeof *s->textures))
@@ -2449,7 +2459,7 @@ static drt_status add_mesh_shape(struct parser *P, struct drt_mesh *m, struct dr
         for (uint32_t v = 0; v < m->nverts; ++v) {
             const float *p = m->P + 3 * (size_t)v;
             drt_vec3 w = drt_xform_point(&P->gs.ctm[k], drt_v3(p[0], p[1], p[2]));
-            if (!(fabsf(w.x) <= COORD_LIMIT && fabsf(w.y) <= COORD_LIMIT && fabsf(w.z) <= COORD_LIMIT)) {
+            if (!within_limit(w)) {
                 drt_mesh_free(m);
                 bool fin = isfinite(w.x) && isfinite(w.y) && isfinite(w.z);
                 return errf(P, DRT_ERR_SCENE, loc,
@@ -2833,7 +2843,7 @@ static drt_status do_light(struct parser *P, const char *type, struct plist *pl,
     }
     if (!drt_rgb_is_finite(l.I))
         return errf(P, DRT_ERR_SCENE, loc, "LightSource \"%s\" emission is not finite", type);
-    if (!(fabsf(l.p.x) <= COORD_LIMIT && fabsf(l.p.y) <= COORD_LIMIT && fabsf(l.p.z) <= COORD_LIMIT))
+    if (!within_limit(l.p))
         return errf(P, DRT_ERR_SCENE, loc,
                     "LightSource \"%s\" position is out of range (beyond 1e18 from the origin)", type);
     return add_light(P, &l);
@@ -2917,7 +2927,7 @@ static drt_status do_camera(struct parser *P, const char *type, struct plist *pl
                     "(out of range)", (double)n.lensradius, (double)n.focaldistance);
     for (int i = 0; i < 2; ++i) {
         drt_vec3 eye = drt_xform_point(&wfc[i], drt_v3(0, 0, 0));
-        if (!(fabsf(eye.x) <= COORD_LIMIT && fabsf(eye.y) <= COORD_LIMIT && fabsf(eye.z) <= COORD_LIMIT))
+        if (!within_limit(eye))
             return errf(P, DRT_ERR_SCENE, loc,
                         "camera position (%g, %g, %g) is out of range (beyond 1e18 from the origin)",
                         (double)eye.x, (double)eye.y, (double)eye.z);
