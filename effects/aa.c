@@ -21,6 +21,7 @@ enum kind { BOX, TRIANGLE, TABULATED };
 struct axis {
     float radius;
     float cdf[TABLE + 1];  /* of |f| on [-radius, radius] */
+    short guide[TABLE];    /* the last bin lo with cdf[lo] <= g / TABLE */
     float f[TABLE];        /* f at bin centres */
     float integral;        /* of |f| */
     float signed_integral; /* of f */
@@ -87,19 +88,22 @@ static void tabulate(struct axis *a, const struct drt_filter_desc *fd, float rad
     a->signed_integral = (float)sacc;
     for (int i = 1; i <= TABLE; i++)
         a->cdf[i] = acc > 0 ? a->cdf[i] / (float)acc : (float)i / TABLE;
+    for (int g = 0, lo = 0; g < TABLE; g++) {
+        while (lo < TABLE - 1 && a->cdf[lo + 1] <= (float)g / TABLE)
+            lo++;
+        a->guide[g] = (short)lo;
+    }
 }
 
 /* Sample one axis: offset from the pixel centre and f/p (up to a constant). */
 static float sample_axis(const struct axis *a, float u, float *w)
 {
-    int lo = 0, hi = TABLE;
-    while (hi - lo > 1) {
-        int mid = (lo + hi) / 2;
-        if (a->cdf[mid] <= u)
-            lo = mid;
-        else
-            hi = mid;
-    }
+    /* The last bin lo with cdf[lo] <= u, found from the guide entry below
+     * u (about two steps on average; a bisection of the table cost 4% of a
+     * Cornell render). */
+    int lo = a->guide[(int)(u * TABLE)];
+    while (lo < TABLE - 1 && a->cdf[lo + 1] <= u)
+        lo++;
     float span = a->cdf[lo + 1] - a->cdf[lo];
     float t = span > 0 ? (u - a->cdf[lo]) / span : 0.5f;
     *w = a->f[lo] < 0 ? -1.0f : 1.0f;
