@@ -47,13 +47,15 @@ static inline uint32_t drt_hash_mix32(uint32_t x)
     return x;
 }
 
-/* Three 64-bit words chained through drt_hash_mix64.  For a fixed prefix the
- * last step is a bijection of the last word, so keys that differ in one word
- * never collide through that word alone. */
+/* A hash of three 64-bit words in two drt_hash_mix64 rounds: a enters
+ * through an odd multiplier, so for fixed b and c the result is a bijection
+ * of a, and likewise of b (fixed a, c) and of c (fixed a, b); keys that
+ * differ in one word never collide.  Every word passes through at least one
+ * full-avalanche round, a and b through two.  Two rounds rather than three:
+ * this is the longest dependency chain of a sampler getter. */
 static inline uint64_t drt_hash3(uint64_t a, uint64_t b, uint64_t c)
 {
-    uint64_t h = drt_hash_mix64(a + 0x9e3779b97f4a7c15ull);
-    h = drt_hash_mix64(h ^ b);
+    uint64_t h = drt_hash_mix64(a * 0x9e3779b97f4a7c15ull ^ b);
     return drt_hash_mix64(h ^ c);
 }
 

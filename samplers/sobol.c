@@ -34,7 +34,7 @@
 #include "hash.h"
 #include "sampler.h"
 
-enum { TAG_1D = 0x534f31, TAG_2D = 0x534f32 };
+enum { TAG_1D = 0x534f31, TAG_2D = 0x534f32, TAG_2D_Y = 0x534f59 };
 
 struct sobol_state {
     uint32_t spp, seed;
@@ -86,7 +86,8 @@ static drt_vec2 sobol_get2d(const void *state, struct drt_sample_key key, uint32
     const struct sobol_state *st = state;
     assert(key.index < st->spp && (dim & 1) == 0);
     uint64_t h = drt_hash_domain(st->seed, key.px, key.py, dim, key.stream, TAG_2D);
-    uint32_t seed_y = (uint32_t)drt_hash_mix64(h);
+    /* A second domain word, not a hash of h: both share the first round */
+    uint32_t seed_y = (uint32_t)drt_hash_domain(st->seed, key.px, key.py, dim, key.stream, TAG_2D_Y);
     uint32_t i = sobol_shuffle(key.index, (uint32_t)h);
 
     /* Scramble Sobol' dimensions 0 and 1 of the shuffled index */
