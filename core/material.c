@@ -45,6 +45,8 @@ static void set_alpha(struct drt_lobe *l, const struct drt_material *m, const st
     l->ay = fmaxf(l->ay, 1e-4f);
 }
 
+static drt_rgb coat_base_scale(drt_rgb R, float eta, float t, int maxdepth);
+
 void drt_material_bsdf(const struct drt_scene *scene, const struct drt_material *m, drt_vec3 ns,
                        drt_vec3 ng, drt_vec2 uv, struct drt_bsdf *out)
 {
@@ -97,7 +99,11 @@ void drt_material_bsdf(const struct drt_scene *scene, const struct drt_material 
         a->color = m->kind == DRT_MAT_PLASTIC ? m->specular : drt_rgb_all(1);
         b->kind = DRT_LOBE_DIFFUSE;
         b->color = tex_lookup(scene, &m->reflectance, uv);
-        b->coat_eta = m->kind == DRT_MAT_COATED ? a->eta : 0;
+        if (m->kind == DRT_MAT_COATED) {
+            b->coat_eta = a->eta;
+            b->coat_thickness = m->thickness;
+            b->coat_scale = coat_base_scale(b->color, a->eta, m->thickness, m->coat_maxdepth);
+        }
         out->nlobes = 2;
         break;
     case DRT_MAT_PHONG:
@@ -146,7 +152,7 @@ static void fdr_init(void)
  * light leaving the base diffusely meets on its way out.  Reciprocity gives
  * eta^2 (1 - Fdr_int) = 1 - Fdr_ext, so a white base under a smooth coat
  * reflects exactly everything. */
-static float fresnel_diffuse_internal(float eta)
+static double fresnel_diffuse_internal(float eta)
 {
     double ext;
     if (eta >= 1 && eta <= 3) {
@@ -160,7 +166,83 @@ static float fresnel_diffuse_internal(float eta)
     } else {
         ext = fresnel_diffuse_external_exact(eta);
     }
-    return (float)(1 - (1 - ext) / ((double)eta * eta));
+    return 1 - (1 - ext) / ((double)eta * eta);
+}
+
+/* The share of the light leaving the base diffusely (cosine-distributed)
+ * that comes back to it: reflected by the coat from inside, F_int(mu)
+ * (1 for total internal reflection), and attenuated by exp(-t / mu) on the
+ * way up and again on the way down through a layer of optical thickness t:
+ *     rho = integral_0^1 2 mu F_int(mu) exp(-2 t / mu) dmu.
+ * Written as Fdr_int less the attenuated part, so that t = 0 keeps
+ * reciprocity exactly; the correction by the midpoint rule (1e-5). */
+static double coat_rho_exact(float eta, float t)
+{
+    double rho = fresnel_diffuse_internal(eta);
+    if (t > 0) {
+        const int n = 2048;
+        double acc = 0;
+        for (int i = 0; i < n; i++) {
+            double mu = (i + 0.5) / n;
+            acc += 2 * mu * drt_fresnel_dielectric(-(float)mu, eta) * -expm1(-2 * t / mu);
+        }
+        rho -= acc / n;
+    }
+    return rho;
+}
+
+/* rho for (eta, t): a few coats per scene, so a small cache per thread
+ * (pure, so the cache never changes a result). */
+static float coat_rho(float eta, float t)
+{
+    enum { SLOTS = 4 };
+    static _Thread_local struct {
+        float eta, t, rho;
+        bool set;
+    } memo[SLOTS];
+    static _Thread_local unsigned next;
+    for (int i = 0; i < SLOTS; i++)
+        if (memo[i].set && memo[i].eta == eta && memo[i].t == t)
+            return memo[i].rho;
+    unsigned i = next++ % SLOTS;
+    memo[i].eta = eta;
+    memo[i].t = t;
+    memo[i].rho = (float)coat_rho_exact(eta, t);
+    memo[i].set = true;
+    return memo[i].rho;
+}
+
+/* The direction-free factor of a diffuse base R under a smooth coat, as the
+ * expected value of pbrt-v4's LayeredBxDF (coateddiffuse: no medium, at most
+ * maxdepth interface events):
+ *     f = R / (pi eta^2) T(wi) T(wo) Tr(wi') Tr(wo') sum_{k<K} (R rho)^k
+ * with T = 1 - F, Tr(w') = exp(-t / cos w') along the refracted directions,
+ * and K = (maxdepth + 1) / 2 visits of the base (every second event of the
+ * walk is one).  This returns R / eta^2 times the sum; K = infinity and t = 0
+ * is the smooth plastic of Weidlich-Wilkie and Mitsuba. */
+static drt_rgb coat_base_scale(drt_rgb R, float eta, float t, int maxdepth)
+{
+    float rho = coat_rho(eta, t);
+    int K = maxdepth > 0 ? (maxdepth + 1) / 2 : 0;
+    float c[3] = {R.r, R.g, R.b};
+    for (int i = 0; i < 3; i++) {
+        float x = c[i] * rho;
+        float sum = x < 1 ? (1 - powf(x, (float)K)) / (1 - x) : (float)K;
+        c[i] *= sum / (eta * eta);
+    }
+    return drt_rgb_make(c[0], c[1], c[2]);
+}
+
+/* Fresnel transmission through a coat at cos_o (outside) times the
+ * attenuation along the refracted direction inside, exp(-t / cos_i). */
+static float coat_transmit(const struct drt_lobe *l, float cos_o)
+{
+    float c = fabsf(cos_o), eta = l->coat_eta;
+    float T = 1 - drt_fresnel_dielectric(c, eta);
+    if (l->coat_thickness <= 0)
+        return T;
+    float cos_in = drt_safe_sqrt(1 - (1 - c * c) / (eta * eta));
+    return cos_in > 0 ? T * expf(-l->coat_thickness / cos_in) : 0;
 }
 
 static drt_rgb ggx_reflect_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi, bool conductor)
@@ -177,8 +259,9 @@ static drt_rgb ggx_reflect_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi,
     float dg = drt_ggx_d(wm, l->ax, l->ay) * drt_ggx_g(wo, wi, l->ax, l->ay) / (4 * co * ci);
     if (conductor)
         return drt_rgb_scale(drt_fresnel_complex(fabsf(drt_dot(wo, wm)), l->eta_c, l->k), dg);
-    /* A coat is seen from outside only (wo.z > 0 is the coated side). */
-    float F = drt_fresnel_dielectric(drt_dot(wo, wm), l->eta);
+    /* Coats are two-sided, as pbrt-v4's layered materials: either side is
+     * the outside. */
+    float F = drt_fresnel_dielectric(fabsf(drt_dot(wo, wm)), l->eta);
     return drt_rgb_scale(l->color, F * dg);
 }
 
@@ -216,16 +299,9 @@ drt_rgb drt_lobe_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi)
     case DRT_LOBE_DIFFUSE: {
         if (wo.z * wi.z <= 0)
             return drt_rgb_all(0);
-        drt_rgb f = drt_rgb_scale(l->color, DRT_INV_PI);
-        if (l->coat_eta > 0) {
-            float eta = l->coat_eta;
-            float t = (1 - drt_fresnel_dielectric(fabsf(wi.z), eta)) * (1 - drt_fresnel_dielectric(fabsf(wo.z), eta)) /
-                      (eta * eta);
-            float fdr = fresnel_diffuse_internal(eta);
-            f = drt_rgb_make(f.r * t / (1 - l->color.r * fdr), f.g * t / (1 - l->color.g * fdr),
-                             f.b * t / (1 - l->color.b * fdr));
-        }
-        return f;
+        if (l->coat_eta > 0)
+            return drt_rgb_scale(l->coat_scale, DRT_INV_PI * coat_transmit(l, wi.z) * coat_transmit(l, wo.z));
+        return drt_rgb_scale(l->color, DRT_INV_PI);
     }
     case DRT_LOBE_CONDUCTOR:
         return ggx_reflect_f(l, wo, wi, true);
@@ -266,9 +342,9 @@ int drt_lobe_collapse(const struct drt_lobe *l, drt_vec3 wo, struct drt_dir_weig
         out[0] = (struct drt_dir_weight){mirror, drt_fresnel_complex(fabsf(wo.z), l->eta_c, l->k), false};
         return 1;
     case DRT_LOBE_COAT:
-        if (wo.z <= 0)
+        if (wo.z == 0)
             return 0;
-        out[0] = (struct drt_dir_weight){mirror, drt_rgb_scale(l->color, drt_fresnel_dielectric(wo.z, l->eta)), false};
+        out[0] = (struct drt_dir_weight){mirror, drt_rgb_scale(l->color, drt_fresnel_dielectric(fabsf(wo.z), l->eta)), false};
         return 1;
     case DRT_LOBE_PHONG:
         out[0] = (struct drt_dir_weight){mirror, l->color, false};

@@ -33,6 +33,8 @@ struct drt_lobe {
     float eta;            /* DIELECTRIC/COAT: IOR inside / outside (the side the normal points to is outside) */
     drt_rgb eta_c, k;     /* CONDUCTOR complex IOR */
     float coat_eta;       /* DIFFUSE under a coat: the coat's IOR (0: no coat) */
+    float coat_thickness; /* ... the coat's optical thickness (pbrt's thickness; attenuation only) */
+    drt_rgb coat_scale;   /* ... color / eta^2 times the sum over internal bounces (material.c) */
     float exponent;       /* PHONG cosine power */
 };
 

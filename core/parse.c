@@ -1960,6 +1960,7 @@ static void material_defaults(struct drt_material *m, enum drt_material_kind kin
     m->eta = 1.5f;
     m->remaproughness = true;
     m->thickness = 0.01f;
+    m->coat_maxdepth = 10;
     m->albedo = drt_rgb_all(0);
     m->exponent = 32;
     m->loc = loc;
@@ -2061,10 +2062,13 @@ static drt_status build_material(struct parser *P, const char *type, struct plis
         TRY(p_color(P, pl, "albedo", U_REFLECT, drt_rgb_all(0), false, &m->albedo, NULL, NULL));
         TRY(p_float_tex(P, pl, "g", 0.0f, &m->g, NULL));
         m->g = drt_clampf(m->g, -1, 1);
-        /* Stochastic-evaluation controls of pbrt's LayeredBxDF */
-        int dummy;
-        TRY(p_int(P, pl, "maxdepth", 10, &dummy, NULL));
-        TRY(p_int(P, pl, "nsamples", 1, &dummy, NULL));
+        /* pbrt's LayeredBxDF walks at most maxdepth events (drt evaluates
+         * the walk's expected value, so nsamples changes nothing) */
+        TRY(p_int(P, pl, "maxdepth", 10, &m->coat_maxdepth, NULL));
+        int nsamples;
+        TRY(p_int(P, pl, "nsamples", 1, &nsamples, NULL));
+        if (m->albedo.r != 0 || m->albedo.g != 0 || m->albedo.b != 0)
+            warnf(loc, "coateddiffuse: the scattering medium between the layers (\"albedo\") is not rendered");
         return DRT_OK;
     }
     if (strcmp(type, "mix") == 0) {

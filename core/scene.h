@@ -137,6 +137,7 @@ struct drt_material {
     float thickness;           /* coated, default 0.01 */
     drt_rgb albedo;            /* coated medium albedo, default 0 */
     float g;                   /* coated medium asymmetry, default 0 */
+    int coat_maxdepth;         /* coated: pbrt's maxdepth, interface events of the layered walk; default 10 */
     float exponent;            /* phong: Cook's cosine power n of (r.wi)^n; default 32 */
     struct drt_loc loc;
 };

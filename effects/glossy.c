@@ -88,9 +88,7 @@ static bool scatter(const void *state, const float *u, const struct drt_lobe *l,
         out->pdf = pm * fabsf(drt_dot(wi, wm)) / denom * T / (R + T);
         return true;
     }
-    /* Conductor or coat reflection (a coat only from its outer side). */
-    if (l->kind == DRT_LOBE_COAT && wo.z < 0)
-        return false;
+    /* Conductor or coat reflection, from either side. */
     bool flip = wo.z < 0;
     drt_vec3 w = flip ? drt_neg(wo) : wo;
     drt_vec3 wm = sample_wm(w, l->ax, l->ay, u);
@@ -112,7 +110,7 @@ static float scatter_pdf(const void *state, const struct drt_lobe *l, drt_vec3 w
         return 0;
     bool reflect = co * ci > 0;
     if (l->kind != DRT_LOBE_DIELECTRIC) {
-        if (!reflect || (l->kind == DRT_LOBE_COAT && co < 0))
+        if (!reflect)
             return 0;
         drt_vec3 wm = drt_normalize(drt_add(wo, wi));
         if (wm.z < 0)

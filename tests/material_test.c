@@ -490,27 +490,38 @@ static double diffuse_cos(const void *vctx, drt_vec3 wi)
     return wi.z > 0 ? drt_lobe_f(c->l, c->wo, wi).g * wi.z : 0;
 }
 
-Test(material, smooth_coated_diffuse_of_albedo_one_reflects_everything)
+/* A smooth coateddiffuse BSDF of base reflectance R, IOR 1.5, thickness t
+ * and pbrt's maxdepth. */
+static void coated_bsdf(float R, float t, int maxdepth, struct drt_bsdf *b)
 {
-    /* coateddiffuse as Mitsuba's smooth plastic: the coat reflects F(theta_o)
-     * (a delta), the base gets (1-F(theta_o)) and returns, after internal
-     * reflections, (1-F(theta_o)) (1 - Fdr_ext) / (eta^2 (1 - R Fdr_int)) over
-     * its lobe.  With R = 1 the identity eta^2 (1 - Fdr_int) = 1 - Fdr_ext makes
-     * the total exactly 1 at every angle: no loss, and no gain.  Tolerance
-     * 3e-4: the quadrature of the base lobe. */
     struct drt_scene scene;
     memset(&scene, 0, sizeof scene);
     struct drt_material m;
     memset(&m, 0, sizeof m);
     m.kind = DRT_MAT_COATED;
-    m.reflectance.value = drt_rgb_all(1);
+    m.reflectance.value = drt_rgb_all(R);
     m.reflectance.tex = -1;
+    m.uroughness_tex = m.vroughness_tex = -1;
     m.eta = 1.5f;
     m.remaproughness = true;
+    m.thickness = t;
+    m.coat_maxdepth = maxdepth;
+    drt_material_bsdf(&scene, &m, drt_v3(0, 0, 1), drt_v3(0, 0, 1), drt_v2(0, 0), b);
+    cr_assert_eq(b->nlobes, 2);
+    cr_assert(b->lobe[0].specular && b->lobe[0].kind == DRT_LOBE_COAT && b->lobe[1].kind == DRT_LOBE_DIFFUSE);
+}
+
+Test(material, smooth_coated_diffuse_of_albedo_one_reflects_everything)
+{
+    /* coateddiffuse with no thickness and no limit on the walk is Mitsuba's
+     * smooth plastic: the coat reflects F(theta_o) (a delta), the base gets
+     * (1-F(theta_o)) and returns, after internal reflections,
+     * (1-F(theta_o)) (1 - Fdr_ext) / (eta^2 (1 - R Fdr_int)) over its lobe.
+     * With R = 1 the identity eta^2 (1 - Fdr_int) = 1 - Fdr_ext makes the
+     * total exactly 1 at every angle: no loss, and no gain.  Tolerance 3e-4:
+     * the quadrature of the base lobe. */
     struct drt_bsdf b;
-    drt_material_bsdf(&scene, &m, drt_v3(0, 0, 1), drt_v3(0, 0, 1), drt_v2(0, 0), &b);
-    cr_assert_eq(b.nlobes, 2);
-    cr_assert(b.lobe[0].specular && b.lobe[0].kind == DRT_LOBE_COAT && b.lobe[1].kind == DRT_LOBE_DIFFUSE);
+    coated_bsdf(1, 0, 100000, &b);
     const double thetas[] = {0, 30, 60, 80};
     for (int i = 0; i < 4; i++) {
         drt_vec3 wo = dir_theta(thetas[i]);
@@ -527,4 +538,87 @@ Test(material, smooth_coated_diffuse_of_albedo_one_reflects_everything)
                   "the Egan-Hilgeman fit is 0.11 %% above the exact Fdr_int)",
                   thetas[i], (double)dw[0].weight.g, base, total);
     }
+}
+
+/* splitmix64, for the random walk below: the test's own generator. */
+static double walk_uniform(uint64_t *state)
+{
+    uint64_t z = (*state += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return (double)((z ^ (z >> 31)) >> 11) * 0x1p-53;
+}
+
+/* The energy a smooth coat over a Lambertian base R returns through its
+ * base, by following photons: Snell refraction in, exp(-t / cos) on every
+ * crossing of the layer, cosine-distributed bounces off the base (weight R),
+ * escape through the top with probability 1 - F_int(cos) (else reflected
+ * back down), at most K visits of the base, as in pbrt-v4's LayeredBxDF
+ * walk of maxdepth = 2K events (albedo 0: no medium). */
+static double coat_walk_albedo(double R, double eta, double t, int K, double cos_o, int n, uint64_t seed)
+{
+    double T_in = 1 - drt_fresnel_dielectric((float)cos_o, (float)eta);
+    double cos_in = sqrt(1 - (1 - cos_o * cos_o) / (eta * eta));
+    double out = 0;
+    for (int i = 0; i < n; i++) {
+        double w = T_in * exp(-t / cos_in);
+        for (int k = 0; k < K; k++) {
+            w *= R;
+            double mu = sqrt(walk_uniform(&seed)); /* cosine-distributed */
+            w *= exp(-t / mu);
+            double F = drt_fresnel_dielectric(-(float)mu, (float)eta);
+            if (walk_uniform(&seed) >= F) {
+                out += w;
+                break;
+            }
+            w *= exp(-t / mu);
+        }
+    }
+    return out / n;
+}
+
+Test(material, coated_diffuse_matches_the_layered_random_walk)
+{
+    /* pbrt-v4's coateddiffuse (thickness 0.01, maxdepth 10: 5 visits of the
+     * base) loses light to the layer and to the walk's end; drt evaluates the
+     * walk's expected value in closed form.  Here the base lobe's albedo (by
+     * quadrature, 3e-4) is held to a photon simulation of that walk (2e6
+     * photons: standard error <= 3.5e-4).  Tolerance 2e-3, five times the
+     * combined error; the thin coat's own loss is 0.01-0.08 here, and the
+     * thickness-free model misses it by as much. */
+    const double Rs[] = {0.5, 1.0};
+    const double thetas[] = {0, 45, 75};
+    for (int r = 0; r < 2; r++) {
+        struct drt_bsdf b;
+        coated_bsdf((float)Rs[r], 0.01f, 10, &b);
+        struct drt_bsdf b0;
+        coated_bsdf((float)Rs[r], 0, 100000, &b0);
+        for (int i = 0; i < 3; i++) {
+            drt_vec3 wo = dir_theta(thetas[i]);
+            struct diffuse_ctx c = {&b.lobe[1], wo}, c0 = {&b0.lobe[1], wo};
+            double drt = integrate_sphere(diffuse_cos, &c, drt_v3(0, 0, 1), 1500, 192);
+            double plain = integrate_sphere(diffuse_cos, &c0, drt_v3(0, 0, 1), 1500, 192);
+            double walk = coat_walk_albedo(Rs[r], 1.5, 0.01, 5, wo.z, 2000000, 17 + (uint64_t)(3 * r + i));
+            cr_log_info("coateddiffuse R=%.1f theta %2.0f: drt %.5f, walk %.5f (thickness-free %.5f)", Rs[r],
+                        thetas[i], drt, walk, plain);
+            cr_expect(fabs(drt - walk) <= 2e-3, "R %.1f theta %g: drt %.5f, walk %.5f", Rs[r], thetas[i], drt, walk);
+        }
+    }
+}
+
+Test(material, coat_is_two_sided)
+{
+    /* pbrt-v4's coated materials are two-sided: from below the shading
+     * normal the coat reflects F(|cos|) and the base is the same as from
+     * above. */
+    struct drt_bsdf b;
+    coated_bsdf(0.5f, 0.01f, 10, &b);
+    drt_vec3 wo = dir_theta(50), wi = dir_theta(20);
+    drt_vec3 wo_b = drt_v3(wo.x, wo.y, -wo.z), wi_b = drt_v3(wi.x, wi.y, -wi.z);
+    struct drt_dir_weight up[2], down[2];
+    cr_assert_eq(drt_lobe_collapse(&b.lobe[0], wo, up), 1);
+    cr_assert_eq(drt_lobe_collapse(&b.lobe[0], wo_b, down), 1);
+    cr_expect_float_eq(down[0].weight.g, up[0].weight.g, 1e-7f);
+    cr_expect_float_eq(down[0].wi.z, -up[0].wi.z, 1e-7f);
+    cr_expect_float_eq(drt_lobe_f(&b.lobe[1], wo_b, wi_b).g, drt_lobe_f(&b.lobe[1], wo, wi).g, 1e-7f);
 }
