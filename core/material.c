@@ -4,7 +4,9 @@
 
 #include <math.h>
 #include <pthread.h>
+#include <string.h>
 
+#include "../samplers/hash.h"
 #include "microfacet.h"
 #include "texture.h"
 
@@ -46,6 +48,26 @@ static void set_alpha(struct drt_lobe *l, const struct drt_material *m, const st
 }
 
 static drt_rgb coat_base_scale(drt_rgb R, float eta, float t, int maxdepth);
+
+static uint32_t float_bits(float f)
+{
+    uint32_t u;
+    memcpy(&u, &f, sizeof u);
+    return u;
+}
+
+const struct drt_material *drt_material_choose(const struct drt_scene *scene, const struct drt_material *m,
+                                               drt_vec3 p, drt_vec3 wo)
+{
+    while (m->kind == DRT_MAT_MIX) {
+        uint64_t h = drt_hash3(((uint64_t)float_bits(p.x) << 32) | float_bits(p.y),
+                               ((uint64_t)float_bits(p.z) << 32) | float_bits(wo.x),
+                               ((uint64_t)float_bits(wo.y) << 32 | float_bits(wo.z)) ^ (uint64_t)(m - scene->materials));
+        float u = drt_hash_to_unit((uint32_t)(h >> 32));
+        m = &scene->materials[m->mix[u < m->mix_amount ? 1 : 0]];
+    }
+    return m;
+}
 
 void drt_material_bsdf(const struct drt_scene *scene, const struct drt_material *m, drt_vec3 ns,
                        drt_vec3 ng, drt_vec2 uv, struct drt_bsdf *out)
@@ -121,6 +143,7 @@ void drt_material_bsdf(const struct drt_scene *scene, const struct drt_material 
         out->nlobes = 1;
         break;
     case DRT_MAT_INTERFACE:
+    case DRT_MAT_MIX: /* drt_material_choose first */
         break;
     }
 }

@@ -47,6 +47,12 @@ struct drt_bsdf {
     struct drt_lobe lobe[DRT_MAX_LOBES];
 };
 
+/* The material a hit at p seen from wo uses: m itself, or for a mix one of
+ * its two, chosen by a hash of (p, wo) as pbrt-v4 does (mix[1] with
+ * probability mix_amount), repeated while the choice is a mix. */
+const struct drt_material *drt_material_choose(const struct drt_scene *scene, const struct drt_material *m,
+                                               drt_vec3 p, drt_vec3 wo);
+
 /* Build the BSDF of material m at a surface with shading normal ns, geometric
  * normal ng (both world, unit, same side) and texture coordinates uv.
  * Textures are looked up in scene.  Never fails. */

@@ -2091,37 +2091,48 @@ static drt_status build_material(struct parser *P, const char *type, struct plis
         }
         TRY(p_strings(P, pl, "materials", &names, &n));
         struct param *mp = find(pl, "materials");
-        const char *pick = NULL;
-        struct drt_loc ploc = loc;
+        /* pair[1] is taken with probability amount at each hit */
+        const char *pair[2] = {NULL, NULL};
+        struct drt_loc ploc[2] = {loc, loc};
         if (n >= 2) {
-            /* pbrt-v4 picks materials[1] with probability amount */
-            pick = names[amount > 0.5f ? 1 : 0];
-            ploc = mp->loc;
+            /* pbrt-v4: materials[1] with probability amount */
+            pair[0] = names[0];
+            pair[1] = names[1];
+            ploc[0] = ploc[1] = mp->loc;
+            if (n > 2)
+                warnf(mp->loc, "mix: only the first two of %zu materials are used", n);
         } else if (n == 1) {
-            pick = names[0];
-            ploc = mp->loc;
+            pair[0] = pair[1] = names[0];
+            ploc[0] = ploc[1] = mp->loc;
         } else {
             /* pbrt-v3: namedmaterial1 weighted by amount, namedmaterial2 by 1 - amount */
-            const char *m1 = NULL, *m2 = NULL;
-            struct drt_loc l1 = loc, l2 = loc;
-            TRY(p_string(P, pl, "namedmaterial1", NULL, &m1, &l1));
-            TRY(p_string(P, pl, "namedmaterial2", NULL, &m2, &l2));
-            if (m1 && m2) {
-                pick = amount < 0.5f ? m2 : m1;
-                ploc = amount < 0.5f ? l2 : l1;
-            } else if (m1 || m2) {
-                pick = m1 ? m1 : m2;
-                ploc = m1 ? l1 : l2;
+            TRY(p_string(P, pl, "namedmaterial2", NULL, &pair[0], &ploc[0]));
+            TRY(p_string(P, pl, "namedmaterial1", NULL, &pair[1], &ploc[1]));
+            if (!pair[0] || !pair[1]) {
+                int k = pair[0] ? 0 : 1;
+                pair[1 - k] = pair[k];
+                ploc[1 - k] = ploc[k];
             }
         }
-        if (!pick) {
+        if (!pair[0]) {
             warnf(loc, "mix names no materials; rendered as diffuse 0.5");
             return DRT_OK;
         }
-        TRY(named_material(P, pick, ploc, &which));
-        warnf(loc, "mix is rendered as its dominant material \"%s\"", pick);
-        *m = P->s->materials[which];
-        m->loc = loc;
+        int idx[2];
+        for (int k = 0; k < 2; k++)
+            TRY(named_material(P, pair[k], ploc[k], &idx[k]));
+        /* Both are defined already, so they sit below this material in the
+         * table and a mix never reaches itself. */
+        if (idx[0] == idx[1] || !(amount > 0) || amount >= 1) {
+            which = !(amount > 0) ? idx[0] : idx[1];
+            *m = P->s->materials[which];
+            m->loc = loc;
+            return DRT_OK;
+        }
+        m->kind = DRT_MAT_MIX;
+        m->mix[0] = idx[0];
+        m->mix[1] = idx[1];
+        m->mix_amount = amount;
         return DRT_OK;
     }
     if (strcmp(type, "interface") == 0 || strcmp(type, "") == 0 || strcmp(type, "none") == 0) {

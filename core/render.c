@@ -291,7 +291,7 @@ static drt_rgb shade(const struct ctx *c, struct tls *t, const struct drt_ray *r
     if (depth >= c->max_depth)
         return L;
 
-    const struct drt_material *m = &c->scene->materials[sh->material];
+    const struct drt_material *m = drt_material_choose(c->scene, &c->scene->materials[sh->material], s.p, wo);
     if (m->kind == DRT_MAT_INTERFACE) {
         /* No surface: carry on through it. */
         struct drt_ray r2 = {drt_spawn_point(&s, ray->d), ray->d, 0, INFINITY, ray->time};

@@ -119,6 +119,7 @@ enum drt_material_kind {
     DRT_MAT_PLASTIC,    /* v3 plastic / uber: Kd/pi + Ks * microfacet lobe with dielectric Fresnel */
     DRT_MAT_PHONG,      /* drt's classic Phong lobe for teaching (Cook 1984) */
     DRT_MAT_INTERFACE,  /* v4 interface: no surface, rays pass through */
+    DRT_MAT_MIX,        /* mix: mix[1] with probability mix_amount at each hit, else mix[0] */
 };
 
 struct drt_material {
@@ -138,6 +139,8 @@ struct drt_material {
     drt_rgb albedo;            /* coated medium albedo, default 0 */
     float g;                   /* coated medium asymmetry, default 0 */
     int coat_maxdepth;         /* coated: pbrt's maxdepth, interface events of the layered walk; default 10 */
+    int mix[2];                /* mix: indices into materials, both below this material's own */
+    float mix_amount;          /* mix: in (0, 1) */
     float exponent;            /* phong: Cook's cosine power n of (r.wi)^n; default 32 */
     struct drt_loc loc;
 };

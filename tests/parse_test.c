@@ -278,9 +278,11 @@ Test(parse, v3_scene)
     cr_assert_eq(m[5].kind, DRT_MAT_PLASTIC); /* uber */
     cr_assert_eq(m[6].kind, DRT_MAT_MIRROR);
     near_rgb(m[6].reflectance.value, 0.9f, 0.9f, 0.9f, 1e-7f);
-    /* mix with amount 0.75 is its namedmaterial1 */
-    cr_assert_eq(m[9].kind, DRT_MAT_DIFFUSE);
-    cr_assert(strstr(warnings, "dominant material \"a\""));
+    /* v3 mix: namedmaterial1 with probability amount (0.75) */
+    cr_assert_eq(m[9].kind, DRT_MAT_MIX);
+    cr_assert_float_eq(m[9].mix_amount, 0.75f, 0);
+    cr_assert_eq(m[m[9].mix[1]].kind, DRT_MAT_DIFFUSE);
+    cr_assert_str_eq(m[m[9].mix[1]].name, "a");
     cr_assert_eq(m[10].reflectance.tex, 0);
     near_rgb(s->textures[0].value, 0.3f, 0.4f, 0.5f, 1e-7f);
     drt_scene_destroy(s);
@@ -823,8 +825,20 @@ Test(parse, mix_materials)
                              "MakeNamedMaterial \"b\" \"string type\" \"conductor\"\n"
                              "Material \"mix\" \"string materials\" [ \"a\" \"b\" ]\n"
                              "Material \"mix\" \"string materials\" [ \"a\" \"b\" ] \"float amount\" 0.9\n");
-    cr_assert_eq(s->materials[3].kind, DRT_MAT_DIFFUSE);
-    cr_assert_eq(s->materials[4].kind, DRT_MAT_CONDUCTOR);
+    /* materials[1] with probability amount (pbrt-v4); 0 and 1 are a or b */
+    cr_assert_eq(s->materials[3].kind, DRT_MAT_MIX);
+    cr_assert_eq(s->materials[3].mix[0], 1);
+    cr_assert_eq(s->materials[3].mix[1], 2);
+    cr_assert_float_eq(s->materials[3].mix_amount, 0.5f, 0);
+    cr_assert_eq(s->materials[4].kind, DRT_MAT_MIX);
+    cr_assert_float_eq(s->materials[4].mix_amount, 0.9f, 0);
+    drt_scene_destroy(s);
+    s = ok("WorldBegin\nMakeNamedMaterial \"a\" \"string type\" \"diffuse\"\n"
+           "MakeNamedMaterial \"b\" \"string type\" \"conductor\"\n"
+           "Material \"mix\" \"string materials\" [ \"a\" \"b\" ] \"float amount\" 1\n"
+           "Material \"mix\" \"string materials\" [ \"a\" \"b\" ] \"float amount\" 0\n");
+    cr_assert_eq(s->materials[3].kind, DRT_MAT_CONDUCTOR);
+    cr_assert_eq(s->materials[4].kind, DRT_MAT_DIFFUSE);
     drt_scene_destroy(s);
     fails("WorldBegin\nMaterial \"mix\" \"string materials\" [ \"x\" \"y\" ]\n", DRT_ERR_SCENE, 2, 16);
 }

@@ -786,3 +786,37 @@ Test(render, nan_samples_are_dropped_and_counted)
     drt_image_free(&img);
     drt_scene_destroy(s);
 }
+
+Test(render, mix_material_averages_its_two_by_amount)
+{
+    /* pbrt-v4's mix takes materials[1] with probability amount at each hit.
+     * Black and white diffuse under a uniform sky of L = 1, lit by Whitted's
+     * ambient term (R L, exact for each material), with aa spreading the
+     * hits: the image mean is amount.  64 x 64 pixels x 16 samples are 65536
+     * choices: standard deviation sqrt(a (1 - a) / 65536) <= 0.002; the
+     * tolerance 0.01 is five of them. */
+    const double amounts[] = {0.25, 0.7};
+    for (int k = 0; k < 2; k++) {
+        char scene[1024];
+        snprintf(scene, sizeof scene,
+                 "LookAt 0 0 4  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [20]\n"
+                 "Film \"rgb\" \"integer xresolution\" [64] \"integer yresolution\" [64]\n"
+                 "WorldBegin\nLightSource \"infinite\" \"rgb L\" [1 1 1]\n"
+                 "MakeNamedMaterial \"black\" \"string type\" \"diffuse\" \"rgb reflectance\" [0 0 0]\n"
+                 "MakeNamedMaterial \"white\" \"string type\" \"diffuse\" \"rgb reflectance\" [1 1 1]\n"
+                 "Material \"mix\" \"string materials\" [\"black\" \"white\"] \"float amount\" %g\n" GROUND,
+                 amounts[k]);
+        struct drt_scene *s = load(scene);
+        struct drt_image img;
+        render(s, (uint64_t)1 << drt_effect_find("aa"), 16, 2, NULL, &img);
+        double sum = 0;
+        for (int j = 0; j < 64; j++)
+            for (int i = 0; i < 64; i++)
+                sum += px(&img, i, j)[1];
+        double mean = sum / (64 * 64);
+        cr_log_info("mix amount %.2f: image mean %.4f", amounts[k], mean);
+        cr_expect(fabs(mean - amounts[k]) < 0.01, "amount %g: mean %.4f", amounts[k], mean);
+        drt_image_free(&img);
+        drt_scene_destroy(s);
+    }
+}
