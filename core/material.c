@@ -10,6 +10,15 @@
 #include "microfacet.h"
 #include "texture.h"
 
+/* A scale or mix texture's factor: `value`, or channel 0 of its float image. */
+static float tex_factor(const struct drt_scene *scene, const struct drt_texture *tx, float value, drt_vec2 uv)
+{
+    if (tx->factor_tex < 0 || tx->factor_tex >= scene->ntextures)
+        return value;
+    return drt_texture_image_eval(&scene->textures[tx->factor_tex], uv).r;
+}
+
+/* Operands are textures defined earlier, so the recursion ends. */
 static drt_rgb tex_lookup(const struct drt_scene *scene, const struct drt_tex_rgb *t, drt_vec2 uv)
 {
     if (t->tex < 0 || t->tex >= scene->ntextures)
@@ -25,6 +34,13 @@ static drt_rgb tex_lookup(const struct drt_scene *scene, const struct drt_tex_rg
     }
     case DRT_TEX_IMAGEMAP:
         return drt_texture_image_eval(tx, uv);
+    case DRT_TEX_SCALE:
+        return drt_rgb_scale(tex_lookup(scene, &tx->op[0], uv), tex_factor(scene, tx, tx->scale, uv));
+    case DRT_TEX_MIX: {
+        float a = tex_factor(scene, tx, tx->amount, uv);
+        return drt_rgb_add(drt_rgb_scale(tex_lookup(scene, &tx->op[0], uv), 1 - a),
+                           drt_rgb_scale(tex_lookup(scene, &tx->op[1], uv), a));
+    }
     }
     return t->value;
 }

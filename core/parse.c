@@ -1704,7 +1704,7 @@ static drt_status p_float_tex_ref(struct parser *P, struct plist *pl, const char
         return DRT_OK;
     }
     warnf(p->loc, "%s: \"%s\" takes only a constant float texture%s (\"%s\"); using %g", pl->what, p->name,
-          P->ftex[i].tex >= 0 ? " in drt (image textures: roughness only)" : "", p->str[0], (double)def);
+          P->ftex[i].tex >= 0 ? " in drt (image textures: roughness, scale and mix factors)" : "", p->str[0], (double)def);
     return DRT_OK;
 }
 
@@ -2250,6 +2250,7 @@ static drt_status texture_defaults(struct parser *P, const char *name, struct dr
     t->kind = DRT_TEX_CONSTANT;
     t->loc = loc;
     t->uscale = t->vscale = t->scale = 1;
+    t->op[0].tex = t->op[1].tex = t->factor_tex = -1;
     return copy_name(P, t->name, sizeof t->name, name, loc, "texture name");
 }
 
@@ -2332,6 +2333,20 @@ static drt_status do_texture_spectrum(struct parser *P, const char *name, const 
         t.kind = DRT_TEX_IMAGEMAP;
         t.value = drt_rgb_all(0.5f);
         TRY(parse_imagemap(P, name, pl, loc, &t));
+    } else if (strcmp(cls, "scale") == 0) {
+        /* pbrt-v4: "tex" (a colour or texture, 1) times "scale" (a float or
+         * float texture, 1) */
+        t.kind = DRT_TEX_SCALE;
+        TRY(p_color(P, pl, "tex", U_UNBOUNDED, drt_rgb_all(1), true, &t.op[0].value, &t.op[0].tex, NULL));
+        TRY(p_float_tex_ref(P, pl, "scale", 1, &t.scale, NULL, &t.factor_tex));
+        t.value = drt_rgb_scale(t.op[0].value, t.scale);
+    } else if (strcmp(cls, "mix") == 0) {
+        /* pbrt-v4: (1 - amount) tex1 + amount tex2, defaults 0, 1 and 0.5 */
+        t.kind = DRT_TEX_MIX;
+        TRY(p_color(P, pl, "tex1", U_UNBOUNDED, drt_rgb_all(0), true, &t.op[0].value, &t.op[0].tex, NULL));
+        TRY(p_color(P, pl, "tex2", U_UNBOUNDED, drt_rgb_all(1), true, &t.op[1].value, &t.op[1].tex, NULL));
+        TRY(p_float_tex_ref(P, pl, "amount", 0.5f, &t.amount, NULL, &t.factor_tex));
+        t.value = drt_rgb_add(drt_rgb_scale(t.op[0].value, 1 - t.amount), drt_rgb_scale(t.op[1].value, t.amount));
     } else {
         warnf(loc, "texture class \"%s\" is not supported; texture \"%s\" is a constant 0.5", cls,
               name);

@@ -82,8 +82,14 @@ struct drt_integrator_desc {
 };
 
 /* A texture: a constant, a checkerboard of two colours in (u,v), or an image. */
-enum drt_texture_kind { DRT_TEX_CONSTANT, DRT_TEX_CHECKERBOARD, DRT_TEX_IMAGEMAP };
+enum drt_texture_kind { DRT_TEX_CONSTANT, DRT_TEX_CHECKERBOARD, DRT_TEX_IMAGEMAP, DRT_TEX_SCALE, DRT_TEX_MIX };
 enum drt_tex_wrap { DRT_WRAP_REPEAT, DRT_WRAP_BLACK, DRT_WRAP_CLAMP };
+/* A colour parameter that may come from a texture: tex < 0 means `value`. */
+struct drt_tex_rgb {
+    drt_rgb value;
+    int tex;
+};
+
 struct drt_texture {
     enum drt_texture_kind kind;
     char name[128];
@@ -92,6 +98,13 @@ struct drt_texture {
     float uscale, vscale, udelta, vdelta;
     /* imagemap (pbrt-v4 SpectrumImageTexture): scale * image(s, 1 - t),
      * then 1 - that when invert, clamped at 0; s = u*us + ud, t = v*vs + vd */
+    /* scale (pbrt-v4 ScaleTexture): op[0] * scale; mix: (1 - amount) op[0] +
+     * amount op[1].  scale and amount come from channel 0 of the float image
+     * texture factor_tex when it is not -1.  Operands name only textures
+     * defined before this one. */
+    struct drt_tex_rgb op[2];
+    float amount;
+    int factor_tex;
     char filename[1024];  /* resolved relative to the including file */
     char encoding[32];    /* of 8/16-bit images: "sRGB", "linear" or "gamma G" */
     float scale;
@@ -104,11 +117,6 @@ struct drt_texture {
     struct drt_loc loc;
 };
 
-/* A colour parameter that may come from a texture: tex < 0 means `value`. */
-struct drt_tex_rgb {
-    drt_rgb value;
-    int tex;
-};
 
 enum drt_material_kind {
     DRT_MAT_DIFFUSE,    /* v4 diffuse, v3 matte */

@@ -475,3 +475,61 @@ Test(texture, roughness_map_drives_the_lobe)
         drt_image_free(&img[k]);
     remove("/tmp/drt_texture_rough.exr");
 }
+
+/* The quad of rendered_upright_under_an_environment, its reflectance the
+ * texture "top" of the given definitions (after the 2x2 image "t"). */
+static void render_quad(const char *textures, double L, struct drt_image *img)
+{
+    char text[2048];
+    snprintf(text, sizeof text,
+             "LookAt 0 0 -5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [20]\n"
+             "Film \"rgb\" \"integer xresolution\" [8] \"integer yresolution\" [8]\n"
+             "WorldBegin\nLightSource \"infinite\" \"rgb L\" [%g %g %g]\n"
+             "Texture \"t\" \"spectrum\" \"imagemap\" \"string filename\" \"/tmp/drt_texture_ops.exr\" "
+             "\"string filter\" \"point\"\n%s"
+             "Material \"diffuse\" \"texture reflectance\" \"top\"\n"
+             "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-1 -1 0  1 -1 0  1 1 0  -1 1 0]"
+             " \"point2 uv\" [0 0  1 0  1 1  0 1]\n",
+             L, L, L, textures);
+    struct drt_scene *s = load_text(text);
+    render_with(s, 0, 1, 0, NULL, img);
+    drt_scene_destroy(s);
+}
+
+Test(texture, scale_and_mix_textures_combine_their_operands)
+{
+    /* pbrt-v4's scale (tex * scale) and mix ((1 - amount) tex1 + amount
+     * tex2), over the 2x2 image and, for the factor, a 2x2 float image:
+     * under Whitted's ambient term each quadrant reads L times the texture
+     * value exactly (the image is point-sampled). */
+    write_image("/tmp/drt_texture_ops.exr", k_quad, 2, 2);
+    const float grey[12] = {0.1f, 0.1f, 0.1f, 0.4f, 0.4f, 0.4f, 0.7f, 0.7f, 0.7f, 1, 1, 1};
+    write_image("/tmp/drt_texture_factor.exr", grey, 2, 2);
+    const double L = 2;
+    const char *defs[3] = {
+        "Texture \"top\" \"spectrum\" \"scale\" \"texture tex\" \"t\" \"float scale\" 0.5\n",
+        "Texture \"top\" \"spectrum\" \"mix\" \"texture tex1\" \"t\" \"rgb tex2\" [1 0.5 0] \"float amount\" 0.25\n",
+        "Texture \"f\" \"float\" \"imagemap\" \"string filename\" \"/tmp/drt_texture_factor.exr\" "
+        "\"string filter\" \"point\"\n"
+        "Texture \"top\" \"spectrum\" \"scale\" \"texture tex\" \"t\" \"texture scale\" \"f\"\n",
+    };
+    for (int k = 0; k < 3; k++) {
+        struct drt_image img;
+        render_quad(defs[k], L, &img);
+        for (int j = 0; j < 8; j++)
+            for (int i = 0; i < 8; i++) {
+                int q = (j >= 4) * 2 + (i >= 4);
+                const float *p = &img.px[((size_t)j * 8 + (size_t)i) * 3];
+                const double tex2[3] = {1, 0.5, 0};
+                for (int c = 0; c < 3; c++) {
+                    double t = k_quad[3 * q + c];
+                    double want = k == 0 ? 0.5 * t : k == 1 ? 0.75 * t + 0.25 * tex2[c] : grey[3 * q] * t;
+                    cr_expect(fabs(p[c] - L * want) < 1e-5, "definition %d, pixel (%d,%d) ch %d: %g, want %g", k, i,
+                              j, c, (double)p[c], L * want);
+                }
+            }
+        drt_image_free(&img);
+    }
+    remove("/tmp/drt_texture_ops.exr");
+    remove("/tmp/drt_texture_factor.exr");
+}
