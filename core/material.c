@@ -53,14 +53,36 @@ static float roughness(const struct drt_scene *scene, float value, int tex, drt_
     return fmaxf(0, drt_texture_image_eval(&scene->textures[tex], uv).r);
 }
 
-static void set_alpha(struct drt_lobe *l, const struct drt_material *m, const struct drt_scene *scene, drt_vec2 uv)
+static void set_alpha_from(struct drt_lobe *l, float ax, float ay)
 {
-    l->ax = drt_roughness_to_alpha(roughness(scene, m->uroughness, m->uroughness_tex, uv), m->remaproughness);
-    l->ay = drt_roughness_to_alpha(roughness(scene, m->vroughness, m->vroughness_tex, uv), m->remaproughness);
+    l->ax = ax;
+    l->ay = ay;
     /* Keep alphas away from zero so D stays finite for near-specular lobes. */
     l->specular = l->ax < DRT_SMOOTH_ALPHA && l->ay < DRT_SMOOTH_ALPHA;
     l->ax = fmaxf(l->ax, 1e-4f);
     l->ay = fmaxf(l->ay, 1e-4f);
+}
+
+static void set_alpha(struct drt_lobe *l, const struct drt_material *m, const struct drt_scene *scene, drt_vec2 uv)
+{
+    set_alpha_from(l, drt_roughness_to_alpha(roughness(scene, m->uroughness, m->uroughness_tex, uv), m->remaproughness),
+                   drt_roughness_to_alpha(roughness(scene, m->vroughness, m->vroughness_tex, uv), m->remaproughness));
+}
+
+/* A conductor lobe's complex IOR: eta and k, or pbrt-v4's from the
+ * reflectance at normal incidence (eta = 1). */
+static void set_conductor(struct drt_lobe *l, const struct drt_material *m)
+{
+    if (m->use_reflectance) {
+        drt_rgb r = m->cond_reflectance;
+        l->eta_c = drt_rgb_all(1);
+        l->k = drt_rgb_make(2 * sqrtf(fmaxf(r.r, 0)) / sqrtf(drt_clampf(1 - r.r, 1e-4f, 1)),
+                            2 * sqrtf(fmaxf(r.g, 0)) / sqrtf(drt_clampf(1 - r.g, 1e-4f, 1)),
+                            2 * sqrtf(fmaxf(r.b, 0)) / sqrtf(drt_clampf(1 - r.b, 1e-4f, 1)));
+    } else {
+        l->eta_c = m->eta_rgb;
+        l->k = m->k;
+    }
 }
 
 static drt_rgb coat_base_scale(drt_rgb R, float eta, float t, int maxdepth);
@@ -103,20 +125,31 @@ void drt_material_bsdf(const struct drt_scene *scene, const struct drt_material 
     case DRT_MAT_CONDUCTOR:
         a->kind = DRT_LOBE_CONDUCTOR;
         set_alpha(a, m, scene, uv);
-        if (m->use_reflectance) {
-            /* pbrt-v4: eta = 1 and k from the reflectance at normal incidence. */
-            drt_rgb r = m->cond_reflectance;
-            a->eta_c = drt_rgb_all(1);
-            a->k = drt_rgb_make(2 * sqrtf(fmaxf(r.r, 0)) / sqrtf(drt_clampf(1 - r.r, 1e-4f, 1)),
-                                2 * sqrtf(fmaxf(r.g, 0)) / sqrtf(drt_clampf(1 - r.g, 1e-4f, 1)),
-                                2 * sqrtf(fmaxf(r.b, 0)) / sqrtf(drt_clampf(1 - r.b, 1e-4f, 1)));
-        } else {
-            a->eta_c = m->eta_rgb;
-            a->k = m->k;
-        }
+        set_conductor(a, m);
         a->color = drt_rgb_all(1);
         out->nlobes = 1;
         break;
+    case DRT_MAT_COATED_CONDUCTOR: {
+        /* Lobe 0: the coat's reflection; lobe 1: the conductor seen through
+         * it, its IOR relative to the coat's (pbrt-v4 divides by eta). */
+        float eta = m->eta > 0 ? m->eta : 1.5f;
+        a->kind = DRT_LOBE_COAT;
+        set_alpha_from(a, drt_roughness_to_alpha(m->coat_uroughness, m->remaproughness),
+                       drt_roughness_to_alpha(m->coat_vroughness, m->remaproughness));
+        a->eta = eta;
+        a->color = drt_rgb_all(1);
+        b->kind = DRT_LOBE_CONDUCTOR;
+        set_alpha(b, m, scene, uv);
+        set_conductor(b, m);
+        b->eta_c = drt_rgb_scale(b->eta_c, 1 / eta);
+        b->k = drt_rgb_scale(b->k, 1 / eta);
+        b->color = drt_rgb_all(1);
+        b->coat_eta = eta;
+        b->coat_thickness = m->thickness;
+        b->coat_visits = m->coat_maxdepth > 0 ? (m->coat_maxdepth + 1) / 2 : 0;
+        out->nlobes = 2;
+        break;
+    }
     case DRT_MAT_DIELECTRIC:
         a->kind = DRT_LOBE_DIELECTRIC;
         set_alpha(a, m, scene, uv);
@@ -330,6 +363,40 @@ static drt_rgb dielectric_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi)
     return drt_rgb_scale(l->color_t, ft / (etap * etap));
 }
 
+/* A conductor under a smooth coat, as the expected value of pbrt-v4's
+ * layered walk.  Light refracts in at wo, is reflected by the conductor
+ * between the refracted directions, and refracts out at wi:
+ *     f1 = T(wo) T(wi) Tr(wo') Tr(wi') / eta^2  f_c(wo', wi')
+ * (exact).  What the coat reflects back down meets the conductor again; for
+ * a smooth conductor all of it stays in the mirror direction, a factor
+ *     S(w) = sum_{j<K} (F(w) F_c(w') Tr(w')^2)^j
+ * per channel (exact), and a rough one gets sqrt(S(wo) S(wi)), which keeps
+ * f reciprocal (an approximation: the later bounces are as wide as the
+ * first).  K = coat_visits. */
+static drt_rgb coat_bounces(const struct drt_lobe *l, float cos_o)
+{
+    float c = fabsf(cos_o), eta = l->coat_eta;
+    float ci = drt_safe_sqrt(1 - (1 - c * c) / (eta * eta));
+    float F = drt_fresnel_dielectric(c, eta);
+    float tr2 = l->coat_thickness > 0 && ci > 0 ? expf(-2 * l->coat_thickness / ci) : (ci > 0 ? 1.0f : 0.0f);
+    drt_rgb fc = drt_fresnel_complex(ci, l->eta_c, l->k);
+    float x[3] = {F * fc.r * tr2, F * fc.g * tr2, F * fc.b * tr2}, S[3];
+    for (int i = 0; i < 3; i++)
+        S[i] = x[i] < 1 ? (1 - powf(x[i], (float)l->coat_visits)) / (1 - x[i]) : (float)l->coat_visits;
+    return drt_rgb_make(S[0], S[1], S[2]);
+}
+
+static drt_rgb coated_conductor_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi)
+{
+    if (wo.z * wi.z <= 0 || l->coat_visits <= 0)
+        return drt_rgb_all(0);
+    float eta = l->coat_eta;
+    drt_rgb f = ggx_reflect_f(l, drt_coat_inside(wo, eta), drt_coat_inside(wi, eta), true);
+    float t = coat_transmit(l, wo.z) * coat_transmit(l, wi.z) / (eta * eta);
+    drt_rgb so = coat_bounces(l, wo.z), si = coat_bounces(l, wi.z);
+    return drt_rgb_make(f.r * t * sqrtf(so.r * si.r), f.g * t * sqrtf(so.g * si.g), f.b * t * sqrtf(so.b * si.b));
+}
+
 drt_rgb drt_lobe_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi)
 {
     if (l->specular)
@@ -343,7 +410,7 @@ drt_rgb drt_lobe_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi)
         return drt_rgb_scale(l->color, DRT_INV_PI);
     }
     case DRT_LOBE_CONDUCTOR:
-        return ggx_reflect_f(l, wo, wi, true);
+        return l->coat_eta > 0 ? coated_conductor_f(l, wo, wi) : ggx_reflect_f(l, wo, wi, true);
     case DRT_LOBE_COAT:
         return ggx_reflect_f(l, wo, wi, false);
     case DRT_LOBE_DIELECTRIC:
@@ -378,6 +445,13 @@ int drt_lobe_collapse(const struct drt_lobe *l, drt_vec3 wo, struct drt_dir_weig
     case DRT_LOBE_DIFFUSE:
         return 0;
     case DRT_LOBE_CONDUCTOR:
+        if (l->coat_eta > 0) {
+            /* Under a coat: in and out along the mirror pair, every bounce inside (exact) */
+            float ci = fabsf(drt_coat_inside(wo, l->coat_eta).z), t = coat_transmit(l, wo.z);
+            drt_rgb w = drt_rgb_mul(drt_fresnel_complex(ci, l->eta_c, l->k), coat_bounces(l, wo.z));
+            out[0] = (struct drt_dir_weight){mirror, drt_rgb_scale(w, l->coat_visits > 0 ? t * t : 0), false};
+            return 1;
+        }
         out[0] = (struct drt_dir_weight){mirror, drt_fresnel_complex(fabsf(wo.z), l->eta_c, l->k), false};
         return 1;
     case DRT_LOBE_COAT:

@@ -32,9 +32,10 @@ struct drt_lobe {
     float ax, ay;         /* GGX alphas (after remapping) */
     float eta;            /* DIELECTRIC/COAT: IOR inside / outside (the side the normal points to is outside) */
     drt_rgb eta_c, k;     /* CONDUCTOR complex IOR */
-    float coat_eta;       /* DIFFUSE under a coat: the coat's IOR (0: no coat) */
+    float coat_eta;       /* DIFFUSE or CONDUCTOR under a coat: the coat's IOR (0: no coat) */
     float coat_thickness; /* ... the coat's optical thickness (pbrt's thickness; attenuation only) */
     drt_rgb coat_scale;   /* ... color / eta^2 times the sum over internal bounces (material.c) */
+    int coat_visits;      /* CONDUCTOR under a coat (coat_eta > 0 too): visits of the base, (maxdepth + 1) / 2 */
     float exponent;       /* PHONG cosine power */
 };
 

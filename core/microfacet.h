@@ -119,6 +119,26 @@ static inline drt_rgb drt_fresnel_complex(float cos_i, drt_rgb eta, drt_rgb k)
 
 /* Refract wi about n (same side as wi) with relative IOR eta (transmitted /
  * incident side); false on total internal reflection. */
+/* Under a smooth coat of IOR eta (inside / outside): the direction inside
+ * the layer, mirrored to point away from the base like w, whose refraction
+ * out of the coat is w.  Its tangential part is w's over eta. */
+static inline drt_vec3 drt_coat_inside(drt_vec3 w, float eta)
+{
+    float s = 1 / eta;
+    return drt_v3(w.x * s, w.y * s, copysignf(drt_safe_sqrt(1 - (1 - w.z * w.z) * s * s), w.z));
+}
+
+/* The inverse: the outside direction of an inside one u; false when u
+ * meets the coat beyond the critical angle (total internal reflection). */
+static inline bool drt_coat_outside(drt_vec3 u, float eta, drt_vec3 *w)
+{
+    float s2 = eta * eta * (u.x * u.x + u.y * u.y);
+    if (s2 >= 1)
+        return false;
+    *w = drt_v3(u.x * eta, u.y * eta, copysignf(sqrtf(1 - s2), u.z));
+    return true;
+}
+
 static inline bool drt_refract(drt_vec3 wi, drt_vec3 n, float eta, drt_vec3 *wt)
 {
     float cos_i = drt_dot(n, wi);

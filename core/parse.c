@@ -2032,9 +2032,29 @@ static drt_status build_material(struct parser *P, const char *type, struct plis
         char ename[64], kname[64];
         snprintf(ename, sizeof ename, "%seta", pre);
         snprintf(kname, sizeof kname, "%sk", pre);
-        if (coated)
-            warnf(loc, "coatedconductor is rendered as a conductor without its dielectric coating");
-        m->kind = DRT_MAT_CONDUCTOR;
+        m->kind = coated ? DRT_MAT_COATED_CONDUCTOR : DRT_MAT_CONDUCTOR;
+        if (coated) {
+            /* pbrt-v4's interface layer over the conductor */
+            float r;
+            TRY(p_float_tex(P, pl, "interface.roughness", 0, &r, NULL));
+            TRY(p_float_tex(P, pl, "interface.uroughness", r, &m->coat_uroughness, NULL));
+            TRY(p_float_tex(P, pl, "interface.vroughness", r, &m->coat_vroughness, NULL));
+            if (!(m->coat_uroughness >= 0) || !(m->coat_vroughness >= 0))
+                return errf(P, DRT_ERR_SCENE, loc, "coatedconductor: interface roughness must not be negative");
+            TRY(p_eta(P, pl, "interface.eta", 1.5f, &m->eta, NULL));
+            if (!(m->eta >= 0))
+                return errf(P, DRT_ERR_SCENE, loc, "coatedconductor: interface.eta must not be negative");
+            if (m->eta == 0)
+                m->eta = 1;
+            TRY(p_float_tex(P, pl, "thickness", 0.01f, &m->thickness, NULL));
+            TRY(p_int(P, pl, "maxdepth", 10, &m->coat_maxdepth, NULL));
+            int nsamples;
+            TRY(p_int(P, pl, "nsamples", 1, &nsamples, NULL));
+            TRY(p_color(P, pl, "albedo", U_REFLECT, drt_rgb_all(0), false, &m->albedo, NULL, NULL));
+            TRY(p_float_tex(P, pl, "g", 0.0f, &m->g, NULL));
+            if (m->albedo.r != 0 || m->albedo.g != 0 || m->albedo.b != 0)
+                warnf(loc, "coatedconductor: the scattering medium between the layers (\"albedo\") is not rendered");
+        }
         bool ge, gk, gr;
         TRY(p_color(P, pl, ename, U_IOR, m->eta_rgb, false, &m->eta_rgb, NULL, &ge));
         TRY(p_color(P, pl, kname, U_IOR, m->k, false, &m->k, NULL, &gk));

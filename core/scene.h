@@ -123,6 +123,7 @@ enum drt_material_kind {
     DRT_MAT_CONDUCTOR,  /* v4 conductor, v3 metal */
     DRT_MAT_DIELECTRIC, /* v4 dielectric / thindielectric, v3 glass */
     DRT_MAT_COATED,     /* v4 coateddiffuse */
+    DRT_MAT_COATED_CONDUCTOR, /* v4 coatedconductor: the conductor fields under a coat of eta */
     DRT_MAT_MIRROR,     /* v3 mirror: perfect specular scaled by Kr, no Fresnel */
     DRT_MAT_PLASTIC,    /* v3 plastic / uber: Kd/pi + Ks * microfacet lobe with dielectric Fresnel */
     DRT_MAT_PHONG,      /* drt's classic Phong lobe for teaching (Cook 1984) */
@@ -144,6 +145,7 @@ struct drt_material {
     int uroughness_tex, vroughness_tex; /* an imagemap float texture (index into textures: channel 0), or -1 */
     bool remaproughness;       /* default true */
     float thickness;           /* coated, default 0.01 */
+    float coat_uroughness, coat_vroughness; /* coatedconductor: interface.(u|v)roughness, default 0 */
     drt_rgb albedo;            /* coated medium albedo, default 0 */
     float g;                   /* coated medium asymmetry, default 0 */
     int coat_maxdepth;         /* coated: pbrt's maxdepth, interface events of the layered walk; default 10 */

@@ -91,6 +91,19 @@ static bool scatter(const void *state, const float *u, const struct drt_lobe *l,
     /* Conductor or coat reflection, from either side. */
     bool flip = wo.z < 0;
     drt_vec3 w = flip ? drt_neg(wo) : wo;
+    if (l->kind == DRT_LOBE_CONDUCTOR && l->coat_eta > 0) {
+        /* A conductor under a coat: sampled between the refracted
+         * directions, then refracted out (light past the critical angle
+         * stays inside); the pdf changes measure by cos / (eta^2 cos'). */
+        drt_vec3 ui = drt_coat_inside(w, l->coat_eta);
+        drt_vec3 wm = sample_wm(ui, l->ax, l->ay, u);
+        drt_vec3 uo = drt_reflect(ui, wm), wi;
+        if (uo.z <= 0 || !drt_coat_outside(uo, l->coat_eta, &wi))
+            return false;
+        out->pdf = reflect_pdf(l, ui, wm) * wi.z / (l->coat_eta * l->coat_eta * uo.z);
+        out->wi = flip ? drt_neg(wi) : wi;
+        return true;
+    }
     drt_vec3 wm = sample_wm(w, l->ax, l->ay, u);
     drt_vec3 wi = drt_reflect(w, wm);
     if (wi.z <= 0)
@@ -112,6 +125,13 @@ static float scatter_pdf(const void *state, const struct drt_lobe *l, drt_vec3 w
     if (l->kind != DRT_LOBE_DIELECTRIC) {
         if (!reflect)
             return 0;
+        if (l->kind == DRT_LOBE_CONDUCTOR && l->coat_eta > 0) {
+            drt_vec3 ui = drt_coat_inside(wo, l->coat_eta), uo = drt_coat_inside(wi, l->coat_eta);
+            drt_vec3 wm = drt_normalize(drt_add(ui, uo));
+            if (wm.z < 0)
+                wm = drt_neg(wm);
+            return reflect_pdf(l, ui, wm) * fabsf(wi.z) / (l->coat_eta * l->coat_eta * fabsf(uo.z));
+        }
         drt_vec3 wm = drt_normalize(drt_add(wo, wi));
         if (wm.z < 0)
             wm = drt_neg(wm);
@@ -145,6 +165,10 @@ static bool wanted(const struct drt_scene *s)
         case DRT_MAT_COATED:
         case DRT_MAT_PLASTIC:
             if (rough)
+                return true;
+            break;
+        case DRT_MAT_COATED_CONDUCTOR:
+            if (rough || m->coat_uroughness > 0 || m->coat_vroughness > 0)
                 return true;
             break;
         case DRT_MAT_PHONG:

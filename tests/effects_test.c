@@ -35,6 +35,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../core/material.h"
+#include "../core/microfacet.h"
 #include "../core/plan.h"
 #include "../core/render.h"
 #include "../effects/effect.h"
@@ -1630,4 +1632,64 @@ Test(effects, isolation_indirect_keeps_emitters_and_background)
     drt_image_free(&none);
     drt_image_free(&ind);
     drt_scene_destroy(s);
+}
+
+/* The reflectance of the non-specular lobes of material m seen from theta_o,
+ * by quadrature over the hemisphere (cos theta = u^2: dense at grazing). */
+static double lobes_albedo(const struct drt_scene *s, const struct drt_material *m, double theta_o)
+{
+    struct drt_bsdf b;
+    drt_material_bsdf(s, m, drt_v3(0, 0, 1), drt_v3(0, 0, 1), drt_v2(0, 0), &b);
+    drt_vec3 wo = drt_v3((float)sin(theta_o), 0, (float)cos(theta_o));
+    const int nt = 1500, np = 600;
+    double sum = 0;
+    for (int i = 0; i < nt; i++) {
+        double u = (i + 0.5) / nt, ct = u * u, st = sqrt(1 - ct * ct);
+        for (int j = 0; j < np; j++) {
+            double phi = 2 * PI_D * (j + 0.5) / np;
+            drt_vec3 wi = drt_v3((float)(st * cos(phi)), (float)(st * sin(phi)), (float)ct);
+            for (int l = 0; l < b.nlobes; l++)
+                sum += drt_lobe_f(&b.lobe[l], wo, wi).g * ct * 2 * u; /* d(cos) = 2u du */
+        }
+    }
+    return sum * (1.0 / nt) * (2 * PI_D / np);
+}
+
+Test(effects, glossy_coated_conductor_furnace)
+{
+    /* A rough conductor under a smooth coat in a white furnace (L = 1): the
+     * pixel is F(theta_o) (the coat, a delta) plus the conductor lobe's
+     * reflectance through the coat, by quadrature of drt's f.  Sampled by the
+     * glossy effect alone and with MIS against the environment: a pdf that
+     * did not match the sampling would bias both.  3 sigma of the 16-pixel
+     * mean plus 2e-3 for the quadrature and the spread of the view over the
+     * film. */
+    const double thetas[] = {0, 60};
+    const char *sets[] = {"glossy", "glossy,area"};
+    for (int t = 0; t < 2; t++)
+        for (int e = 0; e < 2; e++) {
+            struct drt_scene *s = glossy_scene(thetas[t],
+                                               "Material \"coatedconductor\" \"rgb conductor.eta\" [0.2 0.4 1.2] "
+                                               "\"rgb conductor.k\" [3.6 2.6 1.9] \"float conductor.roughness\" 0.3",
+                                               "1 1 1", 4, 1);
+            double th = thetas[t] * PI_D / 180;
+            double want = drt_fresnel_dielectric((float)cos(th), 1.5f) + lobes_albedo(s, &s->materials[1], th);
+            struct drt_image img;
+            render(s, (struct ropt){.effects = fx(sets[e]), .spp = 256, .seed = 61}, &img);
+            double mean = 0, var = 0;
+            for (int j = 0; j < img.h; j++)
+                for (int i = 0; i < img.w; i++) {
+                    mean += val(&img, i, j, 1);
+                    var += (double)sderr(&img, i, j, 1) * sderr(&img, i, j, 1);
+                }
+            int n = img.w * img.h;
+            mean /= n;
+            double sig = sqrt(var) / n;
+            cr_log_info("coatedconductor furnace {%s} theta %g: %.5f, want %.5f (sigma %.2g)", sets[e], thetas[t], mean,
+                        want, sig);
+            cr_expect(fabs(mean - want) <= 3 * sig + 2e-3, "{%s} theta %g: %.5f, want %.5f (sigma %.2g)", sets[e],
+                      thetas[t], mean, want, sig);
+            drt_image_free(&img);
+            drt_scene_destroy(s);
+        }
 }

@@ -622,3 +622,114 @@ Test(material, coat_is_two_sided)
     cr_expect_float_eq(down[0].wi.z, -up[0].wi.z, 1e-7f);
     cr_expect_float_eq(drt_lobe_f(&b.lobe[1], wo_b, wi_b).g, drt_lobe_f(&b.lobe[1], wo, wi).g, 1e-7f);
 }
+
+/* A coatedconductor BSDF (smooth coat of IOR 1.5 over gold-like n, k) with
+ * conductor roughness r, thickness t and pbrt's maxdepth. */
+static void coated_conductor_bsdf(float r, float t, int maxdepth, struct drt_bsdf *b)
+{
+    struct drt_scene scene;
+    memset(&scene, 0, sizeof scene);
+    struct drt_material m;
+    memset(&m, 0, sizeof m);
+    m.kind = DRT_MAT_COATED_CONDUCTOR;
+    m.eta_rgb = drt_rgb_make(0.2f, 0.5f, 1.4f);
+    m.k = drt_rgb_make(3.5f, 2.4f, 1.8f);
+    m.uroughness = m.vroughness = r;
+    m.uroughness_tex = m.vroughness_tex = -1;
+    m.remaproughness = true;
+    m.eta = 1.5f;
+    m.thickness = t;
+    m.coat_maxdepth = maxdepth;
+    drt_material_bsdf(&scene, &m, drt_v3(0, 0, 1), drt_v3(0, 0, 1), drt_v2(0, 0), b);
+    cr_assert_eq(b->nlobes, 2);
+    cr_assert(b->lobe[0].kind == DRT_LOBE_COAT && b->lobe[0].specular && b->lobe[1].kind == DRT_LOBE_CONDUCTOR);
+}
+
+/* The bare conductor of the coated one, for the inside of the layer. */
+struct inside_ctx {
+    struct drt_lobe bare;
+    drt_vec3 uo;
+    double eta, t;
+};
+
+static double inside_cos(const void *vctx, drt_vec3 ui)
+{
+    /* light leaving the conductor along ui crosses the layer and gets out
+     * with T (none past the critical angle) */
+    const struct inside_ctx *c = vctx;
+    if (ui.z <= 0)
+        return 0;
+    double sin2_out = c->eta * c->eta * (1 - ui.z * ui.z);
+    if (sin2_out >= 1)
+        return 0;
+    double T = 1 - drt_fresnel_dielectric(-(float)ui.z, (float)c->eta);
+    return drt_lobe_f(&c->bare, c->uo, ui).g * ui.z * T * exp(-c->t / ui.z);
+}
+
+Test(material, coated_conductor_first_bounce_conserves_the_light_through_the_coat)
+{
+    /* maxdepth 1 keeps the first bounce only, which drt evaluates exactly:
+     * its albedo over the outside directions must be the light that enters
+     * (T(wo) exp(-t / cos wo')) times what the bare conductor (IOR / 1.5)
+     * reflects inside and the coat lets out, integrated over the inside
+     * directions.  The two integrals differ by the change of measure
+     * cos dw = eta^2 cos' dw' and by the eta^2 of radiance; both by
+     * quadrature (3e-4). */
+    const double thetas[] = {0, 40, 70};
+    for (int i = 0; i < 3; i++) {
+        struct drt_bsdf b;
+        coated_conductor_bsdf(0.2f, 0.01f, 1, &b);
+        drt_vec3 wo = dir_theta(thetas[i]);
+        double outside = albedo(&b.lobe[1], wo);
+        struct inside_ctx c = {b.lobe[1], drt_coat_inside(wo, 1.5f), 1.5, 0.01};
+        c.bare.coat_eta = 0;
+        double T = 1 - drt_fresnel_dielectric((float)wo.z, 1.5f);
+        double inside = T * exp(-0.01 / c.uo.z) * integrate_sphere(inside_cos, &c, drt_v3(0, 0, 1), 1500, 192);
+        cr_log_info("coatedconductor theta %2.0f: albedo %.5f, inside %.5f", thetas[i], outside, inside);
+        cr_expect(fabs(outside - inside) <= 1e-3 + 3e-3 * inside, "theta %g: albedo %.5f, through the coat %.5f",
+                  thetas[i], outside, inside);
+    }
+}
+
+Test(material, smooth_coated_conductor_matches_the_layered_walk)
+{
+    /* Smooth coat over a smooth conductor: everything leaves in the mirror
+     * direction.  A photon walk (Fresnel choices at the coat, the
+     * conductor's Fresnel at the refracted angle as weight, exp(-t/cos') per
+     * crossing, at most 5 visits of the conductor as pbrt's maxdepth 10)
+     * against drt's collapsed weight.  2e5 photons: standard error < 1e-3;
+     * tolerance 4e-3. */
+    struct drt_bsdf b;
+    coated_conductor_bsdf(0, 0.01f, 10, &b);
+    const double thetas[] = {0, 50, 80};
+    uint64_t seed = 99;
+    for (int i = 0; i < 3; i++) {
+        drt_vec3 wo = dir_theta(thetas[i]);
+        struct drt_dir_weight coat[2], base[2];
+        cr_assert_eq(drt_lobe_collapse(&b.lobe[0], wo, coat), 1);
+        cr_assert_eq(drt_lobe_collapse(&b.lobe[1], wo, base), 1);
+        double ci = drt_coat_inside(wo, 1.5f).z;
+        double Fc = drt_fresnel_complex((float)ci, b.lobe[1].eta_c, b.lobe[1].k).g;
+        double F = drt_fresnel_dielectric((float)wo.z, 1.5f), walk = 0;
+        const int n = 200000;
+        for (int p = 0; p < n; p++) {
+            if (walk_uniform(&seed) < F) {
+                walk += 1; /* the coat's own reflection */
+                continue;
+            }
+            double w = exp(-0.01 / ci);
+            for (int k = 0; k < 5; k++) {
+                w *= Fc * exp(-0.01 / ci);
+                if (walk_uniform(&seed) >= F) { /* out: F_int(cos') = F(cos) */
+                    walk += w;
+                    break;
+                }
+                w *= exp(-0.01 / ci);
+            }
+        }
+        walk /= n;
+        double drt = coat[0].weight.g + base[0].weight.g;
+        cr_log_info("smooth coatedconductor theta %2.0f: drt %.5f, walk %.5f", thetas[i], drt, walk);
+        cr_expect(fabs(drt - walk) <= 4e-3, "theta %g: drt %.5f, walk %.5f", thetas[i], drt, walk);
+    }
+}

@@ -749,12 +749,16 @@ Test(parse, materials_v4)
     cr_assert_eq(m[9].kind, DRT_MAT_PHONG);
     cr_assert_float_eq(m[9].exponent, 64, 0);
     near_rgb(m[9].specular, 0.5f, 0.5f, 0.5f, 0);
-    cr_assert_eq(m[10].kind, DRT_MAT_CONDUCTOR);
+    cr_assert_eq(m[10].kind, DRT_MAT_COATED_CONDUCTOR);
     cr_assert_float_eq(m[10].eta_rgb.g, 0.9586f, 1e-4);
     cr_assert_float_eq(m[10].uroughness, 0.2f, 1e-7);
+    cr_assert_float_eq(m[10].coat_uroughness, 0, 0);
+    cr_assert_float_eq(m[10].eta, 1.5f, 0);
+    cr_assert_float_eq(m[10].thickness, 0.01f, 0);
+    cr_assert_eq(m[10].coat_maxdepth, 10);
     cr_assert_eq(m[11].kind, DRT_MAT_DIFFUSE);
     near_rgb(m[11].reflectance.value, 0.25f, 0.25f, 0.25f, 0);
-    cr_assert(strstr(warnings, "coatedconductor"), "%s", warnings);
+    cr_assert(!strstr(warnings, "coatedconductor"), "%s", warnings);
     drt_scene_destroy(s);
     fails("WorldBegin\nMaterial \"conductor\" \"rgb reflectance\" [1 1 1] \"spectrum eta\" \"metal-Au-eta\"\n",
           DRT_ERR_SCENE, 2, 1);
