@@ -817,6 +817,78 @@ void drt_accel_surface(const struct drt_accel *a, const struct drt_ray *r, const
     s->err = 2e-5f * (1 + mx) + 1e-5f * h->t * drt_length(r->d);
 }
 
+/* m34_point without the translation. */
+static drt_vec3 m34_vector(const float m[12], drt_vec3 v)
+{
+    return drt_v3(m[0] * v.x + m[3] * v.y + m[6] * v.z, m[1] * v.x + m[4] * v.y + m[7] * v.z,
+                  m[2] * v.x + m[5] * v.y + m[8] * v.z);
+}
+
+void drt_accel_surface_derivs(const struct drt_accel *a, const struct drt_ray *r, const struct drt_isect *h,
+                              const struct drt_surface *s, drt_vec3 *dpdu, drt_vec3 *dpdv)
+{
+    const struct level *lv = &a->levels[0];
+    float m[12];
+    bool inst = h->inst != RTC_INVALID_GEOMETRY_ID;
+    if (inst) {
+        const struct top_entry *te = &a->top[h->inst];
+        lv = &a->levels[te->child];
+        rtcGetGeometryTransform(te->inst, embree_time(a, r->time), RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, m);
+    }
+    const struct geom *g = &lv->geoms[h->geom];
+    drt_vec3 du = drt_v3(0, 0, 0), dv = drt_v3(0, 0, 0);
+    if (g->kind == G_TRI) {
+        /* pbrt-v4's Triangle: solve dp = dpdu du + dpdv dv over two edges */
+        const uint32_t *t = &g->idx[3 * h->prim];
+        drt_vec3 p[3];
+        drt_vec2 w[3] = {drt_v2(0, 0), drt_v2(1, 0), drt_v2(1, 1)}; /* pbrt's default uvs */
+        for (int k = 0; k < 3; k++) {
+            p[k] = drt_v3(g->P[3 * t[k]], g->P[3 * t[k] + 1], g->P[3 * t[k] + 2]);
+            if (g->uv)
+                w[k] = drt_v2(g->uv[2 * t[k]], g->uv[2 * t[k] + 1]);
+        }
+        drt_vec2 d02 = drt_v2(w[0].x - w[2].x, w[0].y - w[2].y), d12 = drt_v2(w[1].x - w[2].x, w[1].y - w[2].y);
+        drt_vec3 e02 = drt_sub(p[0], p[2]), e12 = drt_sub(p[1], p[2]);
+        float det = d02.x * d12.y - d02.y * d12.x;
+        if (fabsf(det) > 1e-9f) {
+            du = drt_mul(drt_sub(drt_mul(e02, d12.y), drt_mul(e12, d02.y)), 1 / det);
+            dv = drt_mul(drt_sub(drt_mul(e12, d02.x), drt_mul(e02, d12.x)), 1 / det);
+        }
+    } else {
+        /* Quadrics, pbrt-v4's full sphere and disk, in object space */
+        const float(*inv)[4] = g->space_from_obj.inv;
+        drt_vec3 q = inst ? m34_inv_point(m, s->p) : s->p;
+        drt_vec3 po = drt_v3(inv[0][0] * q.x + inv[0][1] * q.y + inv[0][2] * q.z + inv[0][3],
+                             inv[1][0] * q.x + inv[1][1] * q.y + inv[1][2] * q.z + inv[1][3],
+                             inv[2][0] * q.x + inv[2][1] * q.y + inv[2][2] * q.z + inv[2][3]);
+        du = drt_v3(-2 * DRT_PI * po.y, 2 * DRT_PI * po.x, 0);
+        if (g->kind == G_USER_DISK) {
+            float rr = sqrtf(po.x * po.x + po.y * po.y);
+            if (rr > 0)
+                dv = drt_mul(drt_v3(po.x, po.y, 0), (g->inner - g->radius) / rr);
+        } else {
+            float rr = sqrtf(po.x * po.x + po.y * po.y);
+            float z = drt_clampf(po.z, -g->radius, g->radius), sin_t = drt_safe_sqrt(1 - drt_sqr(z / g->radius));
+            float cphi = rr > 0 ? po.x / rr : 1, sphi = rr > 0 ? po.y / rr : 0;
+            dv = drt_mul(drt_v3(z * cphi, z * sphi, -g->radius * sin_t), -DRT_PI);
+        }
+        du = drt_xform_vector(&g->space_from_obj, du);
+        dv = drt_xform_vector(&g->space_from_obj, dv);
+    }
+    if (inst) {
+        du = m34_vector(m, du);
+        dv = m34_vector(m, dv);
+    }
+    /* Degenerate (no uv variation, a pole): any frame around the normal */
+    if (drt_dot(drt_cross(du, dv), drt_cross(du, dv)) == 0) {
+        struct drt_frame f = drt_frame_from_z(s->ng);
+        du = f.s;
+        dv = f.t;
+    }
+    *dpdu = du;
+    *dpdv = dv;
+}
+
 void drt_accel_info(char *buf, int len)
 {
     RTCDevice dev = rtcNewDevice(NULL);

@@ -87,6 +87,51 @@ static void set_conductor(struct drt_lobe *l, const struct drt_material *m)
 
 static drt_rgb coat_base_scale(drt_rgb R, float eta, float t, int maxdepth);
 
+static const struct drt_texture *map_of(const struct drt_scene *scene, int tex)
+{
+    return tex >= 0 && tex < scene->ntextures ? &scene->textures[tex] : NULL;
+}
+
+bool drt_material_has_maps(const struct drt_scene *scene, const struct drt_material *m)
+{
+    return map_of(scene, m->displacement_tex) || map_of(scene, m->normalmap_tex);
+}
+
+drt_vec3 drt_material_shading_normal(const struct drt_scene *scene, const struct drt_material *m, drt_vec3 ns,
+                                     drt_vec3 ng, drt_vec2 uv, drt_vec3 dpdu, drt_vec3 dpdv)
+{
+    const struct drt_texture *bump = map_of(scene, m->displacement_tex), *nmap = map_of(scene, m->normalmap_tex);
+    drt_vec3 n;
+    if (bump) {
+        /* pbrt-v4's BumpMap, with its fixed step (drt has no ray
+         * differentials) and without the dn/du term: the surface displaced
+         * by d along ns, differenced in u and in v. */
+        const float du = 0.0005f, dv = 0.0005f;
+        float d = drt_texture_image_eval(bump, uv).r;
+        float d_u = drt_texture_image_eval(bump, drt_v2(uv.x + du, uv.y)).r;
+        float d_v = drt_texture_image_eval(bump, drt_v2(uv.x, uv.y + dv)).r;
+        drt_vec3 pu = drt_madd(dpdu, ns, (d_u - d) / du), pv = drt_madd(dpdv, ns, (d_v - d) / dv);
+        n = drt_cross(pu, pv);
+    } else if (nmap) {
+        /* pbrt-v4's NormalMap: 2 rgb - 1 in the frame (dpdu, ns x dpdu, ns) */
+        drt_rgb c = drt_texture_image_eval(nmap, uv);
+        drt_vec3 t = drt_v3(2 * c.r - 1, 2 * c.g - 1, 2 * c.b - 1);
+        drt_vec3 x = drt_sub(dpdu, drt_mul(ns, drt_dot(dpdu, ns)));
+        if (drt_dot(x, x) == 0)
+            return ns;
+        x = drt_normalize(x);
+        drt_vec3 y = drt_cross(ns, x);
+        n = drt_add(drt_add(drt_mul(x, t.x), drt_mul(y, t.y)), drt_mul(ns, t.z));
+    } else {
+        return ns;
+    }
+    if (!(drt_dot(n, n) > 0) || !isfinite(n.x + n.y + n.z))
+        return ns;
+    n = drt_normalize(n);
+    /* On the geometric normal's side, as pbrt's shading geometry */
+    return drt_dot(n, ng) < 0 ? drt_neg(n) : n;
+}
+
 static uint32_t float_bits(float f)
 {
     uint32_t u;

@@ -54,6 +54,14 @@ struct drt_bsdf {
 const struct drt_material *drt_material_choose(const struct drt_scene *scene, const struct drt_material *m,
                                                drt_vec3 p, drt_vec3 wo);
 
+/* Whether m has a bump map ("displacement") or a normal map, and the
+ * shading normal they give at a surface with shading normal ns, geometric
+ * normal ng (world, unit, same side), uv and the derivatives dp/du, dp/dv
+ * (drt_accel_surface_derivs).  Without maps the normal is ns. */
+bool drt_material_has_maps(const struct drt_scene *scene, const struct drt_material *m);
+drt_vec3 drt_material_shading_normal(const struct drt_scene *scene, const struct drt_material *m, drt_vec3 ns,
+                                     drt_vec3 ng, drt_vec2 uv, drt_vec3 dpdu, drt_vec3 dpdv);
+
 /* Build the BSDF of material m at a surface with shading normal ns, geometric
  * normal ng (both world, unit, same side) and texture coordinates uv.
  * Textures are looked up in scene.  Never fails. */

@@ -1953,6 +1953,7 @@ static void material_defaults(struct drt_material *m, enum drt_material_kind kin
     m->reflectance.value = drt_rgb_all(0.5f);
     m->reflectance.tex = -1;
     m->uroughness_tex = m->vroughness_tex = -1;
+    m->displacement_tex = m->normalmap_tex = -1;
     m->specular = drt_rgb_all(1);
     m->transmittance = drt_rgb_all(1);
     drt_spectrum_named("metal-Cu-eta", &m->eta_rgb);
@@ -2018,9 +2019,56 @@ static drt_status named_material(struct parser *P, const char *name, struct drt_
     return DRT_OK;
 }
 
+static drt_status build_material_type(struct parser *P, const char *type, struct plist *pl, struct drt_loc loc,
+                                      struct drt_material *m);
+static drt_status texture_defaults(struct parser *P, const char *name, struct drt_loc loc, struct drt_texture *t);
+
+/* pbrt-v4's bump and normal maps of any material: "texture displacement"
+ * (an imagemap float texture; a constant one has no slope) and "string
+ * normalmap" (an image of tangent-space normals, read as linear, repeated). */
+static drt_status read_surface_maps(struct parser *P, struct plist *pl, struct drt_material *m)
+{
+    float d;
+    bool given;
+    TRY(p_float_tex_ref(P, pl, "displacement", 0, &d, &given, &m->displacement_tex));
+    if (given && m->displacement_tex < 0 && d != 0)
+        warnf(m->loc, "%s: a constant \"displacement\" has no slope; no bump", pl->what);
+    const char *fn;
+    struct drt_loc floc = m->loc;
+    TRY(p_string(P, pl, "normalmap", NULL, &fn, &floc));
+    if (!fn || !fn[0])
+        return DRT_OK;
+    const char *path;
+    TRY(resolve(P, fn, floc, &path));
+    if (!file_exists(path))
+        return errf(P, DRT_ERR_IO, floc, "cannot open normal map '%s': %s", path, strerror(ENOENT));
+    struct drt_texture t;
+    TRY(texture_defaults(P, "normalmap", floc, &t));
+    t.kind = DRT_TEX_IMAGEMAP;
+    t.value = drt_rgb_make(0.5f, 0.5f, 1);
+    snprintf(t.encoding, sizeof t.encoding, "linear");
+    t.wrap = DRT_WRAP_REPEAT;
+    TRY(copy_name(P, t.filename, sizeof t.filename, path, floc, "normal map file name"));
+    struct drt_scene *s = P->s;
+    if (!grow((void **)&s->textures, &P->cap_textures, s->ntextures + 1, sizeof *s->textures))
+        return nomem(P, floc);
+    m->normalmap_tex = s->ntextures;
+    s->textures[s->ntextures++] = t;
+    return DRT_OK;
+}
+
 /* A material of pbrt-v4 or pbrt-v3 type `type` from its parameters. */
-static drt_status build_material(struct parser *P, const char *type, struct plist *pl,
-                                 struct drt_loc loc, struct drt_material *m)
+static drt_status build_material(struct parser *P, const char *type, struct plist *pl, struct drt_loc loc,
+                                 struct drt_material *m)
+{
+    TRY(build_material_type(P, type, pl, loc, m));
+    if (m->kind == DRT_MAT_MIX || m->kind == DRT_MAT_INTERFACE)
+        return DRT_OK;
+    return read_surface_maps(P, pl, m);
+}
+
+static drt_status build_material_type(struct parser *P, const char *type, struct plist *pl, struct drt_loc loc,
+                                      struct drt_material *m)
 {
     material_defaults(m, DRT_MAT_DIFFUSE, loc);
     /* pbrt-v4 materials */

@@ -298,8 +298,15 @@ static drt_rgb shade(const struct ctx *c, struct tls *t, const struct drt_ray *r
         return drt_rgb_add(L, trace(c, t, &r2, DRT_RAY_REFRACT, depth + 1, mix32(node, 0xFFu), key, beta, org));
     }
     struct drt_bsdf b;
-    /* Shading normal on the side of the geometric one (pbrt keeps both). */
-    drt_material_bsdf(c->scene, m, s.ns, s.ng, s.uv, &b);
+    /* Shading normal on the side of the geometric one (pbrt keeps both),
+     * perturbed by the material's bump or normal map. */
+    drt_vec3 ns = s.ns;
+    if (drt_material_has_maps(c->scene, m)) {
+        drt_vec3 dpdu, dpdv;
+        drt_accel_surface_derivs(c->accel, ray, h, &s, &dpdu, &dpdv);
+        ns = drt_material_shading_normal(c->scene, m, s.ns, s.ng, s.uv, dpdu, dpdv);
+    }
+    drt_material_bsdf(c->scene, m, ns, s.ng, s.uv, &b);
     L = drt_rgb_add(L, direct(c, t, &s, &b, wo, depth, node, key, ray->time));
 
     /* Continuations, lobe by lobe. */

@@ -149,6 +149,8 @@ struct drt_material {
     drt_rgb albedo;            /* coated medium albedo, default 0 */
     float g;                   /* coated medium asymmetry, default 0 */
     int coat_maxdepth;         /* coated: pbrt's maxdepth, interface events of the layered walk; default 10 */
+    int displacement_tex;      /* bump map: an imagemap float texture (index into textures, channel 0), or -1 */
+    int normalmap_tex;         /* normal map: its image (index into textures, linear RGB), or -1 */
     int mix[2];                /* mix: indices into materials, both below this material's own */
     float mix_amount;          /* mix: in (0, 1) */
     float exponent;            /* phong: Cook's cosine power n of (r.wi)^n; default 32 */

@@ -271,6 +271,8 @@ either "WorldBegin only"             $S/world_only.pbrt                 "empty|n
 bad  "imagemap file not an image"    $S/texture_not_image.pbrt:7        "notamesh.ply"          $S/texture_not_image.pbrt
 bad  "imagemap unknown wrap mode"    $S/texture_bad_wrap.pbrt:8         "wrap mode"             $S/texture_bad_wrap.pbrt
 bad  "environment map not square"    $S/envmap_not_square.pbrt:6        "square"                $S/envmap_not_square.pbrt
+bad  "normal map file missing"       $S/normalmap_missing.pbrt:7        "no-such-normals.png"   $S/normalmap_missing.pbrt
+bad  "normal map not an image"       $S/normalmap_not_image.pbrt:7      "notamesh.ply"          $S/normalmap_not_image.pbrt
 # ---- Meshes ----
 bad  "missing plymesh file"          $S/missing_plymesh.pbrt:7          "no-such-mesh.ply"      $S/missing_plymesh.pbrt
 bad  "plymesh is a directory"        $S/plymesh_directory.pbrt:7        "directory"             $S/plymesh_directory.pbrt

@@ -533,3 +533,96 @@ Test(texture, scale_and_mix_textures_combine_their_operands)
     remove("/tmp/drt_texture_ops.exr");
     remove("/tmp/drt_texture_factor.exr");
 }
+
+/* The 2x2 quad facing +z, seen from +z, under a distant light straight
+ * down (E = 3), diffuse R = 0.5 with the given extra material parameters:
+ * Whitted's direct light, one sample per pixel centre. */
+static void render_lit_quad(const char *material_params, struct drt_image *img)
+{
+    char text[2048];
+    snprintf(text, sizeof text,
+             "LookAt 0 0 5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [20]\n"
+             "Film \"rgb\" \"integer xresolution\" [16] \"integer yresolution\" [16]\n"
+             "WorldBegin\nLightSource \"distant\" \"point3 from\" [0 0 1] \"point3 to\" [0 0 0] \"rgb L\" [3 3 3]\n"
+             "%s\nShape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-1 -1 0  1 -1 0  1 1 0  -1 1 0]"
+             " \"point2 uv\" [0 0  1 0  1 1  0 1]\n",
+             material_params);
+    struct drt_scene *s = load_text(text);
+    render_with(s, 0, 1, 0, NULL, img);
+    drt_scene_destroy(s);
+}
+
+/* The u of the quad seen through the centre of pixel column i (world +x is
+ * on the right of the film, u = (x + 1) / 2). */
+static double quad_u(int i)
+{
+    /* fov 20 on the square film: it spans +-5 tan(10 deg) = 0.8816 at z = 0 */
+    double x = (2 * (i + 0.5) / 16 - 1) * 5 * tan(10 * M_PI / 180);
+    return (x + 1) / 2;
+}
+
+Test(texture, bump_map_tilts_the_shading_normal_by_its_slope)
+{
+    /* A 2x1 float image [0 1], clamped and bilinear, is the ramp
+     * d(u) = 2 u - 0.5 for u in [0.25, 0.75]; "scale" k makes it k (2u - 0.5).
+     * With dp/du = (2, 0, 0) and dp/dv = (0, 2, 0), pbrt's bump map gives the
+     * shading normal cross(dpdu + 2k n, dpdv) ~ (-2k, 0, 2): cos = 1/sqrt(1 +
+     * k^2) to the light overhead, so the plane reads R E / pi / sqrt(1 + k^2)
+     * there and R E / pi where the clamp makes d flat. */
+    const float ramp[6] = {0, 0, 0, 1, 1, 1};
+    write_image("/tmp/drt_texture_bump.exr", ramp, 2, 1);
+    const double k = 0.75, R = 0.5, E = 3;
+    char mat[512];
+    snprintf(mat, sizeof mat,
+             "Texture \"d\" \"float\" \"imagemap\" \"string filename\" \"/tmp/drt_texture_bump.exr\" "
+             "\"string wrap\" \"clamp\" \"float scale\" %g\n"
+             "Material \"diffuse\" \"rgb reflectance\" [%g %g %g] \"texture displacement\" \"d\"",
+             k, R, R, R);
+    struct drt_image img;
+    render_lit_quad(mat, &img);
+    int tilted = 0, flat = 0;
+    for (int j = 0; j < 16; j++)
+        for (int i = 0; i < 16; i++) {
+            double u = quad_u(i), want;
+            if (u > 0.26 && u < 0.74)
+                want = R * E / M_PI / sqrt(1 + k * k), tilted++;
+            else if (u < 0.24 || u > 0.76)
+                want = R * E / M_PI, flat++;
+            else
+                continue;
+            double got = img.px[((size_t)j * 16 + (size_t)i) * 3 + 1];
+            cr_expect(fabs(got - want) < 2e-3 * want, "pixel (%d,%d) u %.3f: %.5f, want %.5f", i, j, u, got, want);
+        }
+    cr_assert(tilted >= 64 && flat >= 64, "both regions seen (%d, %d pixels)", tilted, flat);
+    drt_image_free(&img);
+    remove("/tmp/drt_texture_bump.exr");
+}
+
+Test(texture, normal_map_turns_the_normal_in_the_tangent_frame)
+{
+    /* A constant normal map (sin t, 0, cos t) * 0.5 + 0.5 in pbrt's frame
+     * (dp/du, n x dp/du, n) tilts the normal by t about v: the plane reads
+     * R E cos(t) / pi under the light overhead. */
+    const double t = 40 * M_PI / 180, R = 0.5, E = 3;
+    float px[12];
+    for (int i = 0; i < 4; i++) {
+        px[3 * i] = (float)(0.5 + 0.5 * sin(t));
+        px[3 * i + 1] = 0.5f;
+        px[3 * i + 2] = (float)(0.5 + 0.5 * cos(t));
+    }
+    write_image("/tmp/drt_texture_normal.exr", px, 2, 2);
+    char mat[512];
+    snprintf(mat, sizeof mat,
+             "Material \"diffuse\" \"rgb reflectance\" [%g %g %g] \"string normalmap\" \"/tmp/drt_texture_normal.exr\"",
+             R, R, R);
+    struct drt_image img;
+    render_lit_quad(mat, &img);
+    double want = R * E * cos(t) / M_PI;
+    for (int j = 0; j < 16; j++)
+        for (int i = 0; i < 16; i++) {
+            double got = img.px[((size_t)j * 16 + (size_t)i) * 3 + 1];
+            cr_expect(fabs(got - want) < 1e-3 * want, "pixel (%d,%d): %.5f, want %.5f", i, j, got, want);
+        }
+    drt_image_free(&img);
+    remove("/tmp/drt_texture_normal.exr");
+}
