@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "log.h"
+#include "texture.h"
 #include "transform.h"
 
 enum geom_kind { G_TRI, G_SPHERE_POINT, G_USER_SPHERE, G_USER_DISK };
@@ -23,6 +24,9 @@ struct geom {
     float *P, *N, *uv;
     const uint32_t *idx;       /* the scene's own array (shared with Embree) */
     uint32_t ntris;
+    /* pbrt-v4's alpha (meshes): constant, or the image texture's channel 0 at the hit */
+    float alpha;
+    const struct drt_texture *alpha_tex;
     /* quadrics: object <-> space of the holding scene */
     struct drt_xform space_from_obj;
     float radius, inner, height;
@@ -235,6 +239,50 @@ static bool is_translate_uniform_scale(const struct drt_xform *x, float *scale)
     return true;
 }
 
+/* pbrt-v4's alpha test on a mesh hit, for Embree's intersect and occluded
+ * filters: alpha 0 ignores the hit, alpha < 1 keeps it with probability
+ * alpha, decided by a hash of the ray and the primitive (pbrt hashes the
+ * ray, which it respawns past each ignored hit). */
+static void alpha_filter(const struct RTCFilterFunctionNArguments *args)
+{
+    const struct geom *g = args->geometryUserPtr;
+    for (unsigned i = 0; i < args->N; i++) {
+        if (args->valid[i] != -1)
+            continue;
+        struct RTCHitN *hit = args->hit;
+        struct RTCRayN *ray = args->ray;
+        unsigned prim = HITN_U(hit, args->N, 5, i);
+        float a = g->alpha;
+        if (g->alpha_tex) {
+            const uint32_t *t = &g->idx[3 * prim];
+            float b1 = HITN_F(hit, args->N, 3, i), b2 = HITN_F(hit, args->N, 4, i), b0 = 1 - b1 - b2;
+            drt_vec2 uv = drt_v2(b1 + b2, b2);
+            if (g->uv)
+                uv = drt_v2(b0 * g->uv[2 * t[0]] + b1 * g->uv[2 * t[1]] + b2 * g->uv[2 * t[2]],
+                            b0 * g->uv[2 * t[0] + 1] + b1 * g->uv[2 * t[1] + 1] + b2 * g->uv[2 * t[2] + 1]);
+            a = drt_texture_image_eval(g->alpha_tex, uv).r;
+        }
+        if (a >= 1)
+            continue;
+        if (a > 0) {
+            float k[6] = {RAYN_F(ray, args->N, 0, i), RAYN_F(ray, args->N, 1, i), RAYN_F(ray, args->N, 2, i),
+                          RAYN_F(ray, args->N, 4, i), RAYN_F(ray, args->N, 5, i), RAYN_F(ray, args->N, 6, i)};
+            uint32_t w[7];
+            memcpy(w, k, 6 * sizeof(float));
+            w[6] = prim ^ ((uint32_t)g->shape << 20);
+            uint64_t h = 0x9e3779b97f4a7c15ull;
+            for (int j = 0; j < 7; j++) {
+                h ^= w[j];
+                h *= 0xff51afd7ed558ccdull;
+                h ^= h >> 32;
+            }
+            if ((float)(h >> 40) * 0x1p-24f < a)
+                continue;
+        }
+        args->valid[i] = 0;
+    }
+}
+
 /* Add shape sh to level lv with its geometry transformed by space_from_obj.
  * Returns the Embree geomID, or -1 on error. */
 static int add_shape(struct drt_accel *a, struct level *lv, int shape, const struct drt_xform *space_from_obj)
@@ -284,6 +332,12 @@ static int add_shape(struct drt_accel *a, struct level *lv, int shape, const str
             }
         }
         g->uv = sh->uv; /* borrowed from the scene */
+        g->alpha = sh->alpha;
+        g->alpha_tex = sh->alpha_tex >= 0 && sh->alpha_tex < a->scene->ntextures ? &a->scene->textures[sh->alpha_tex] : NULL;
+        if (g->alpha < 1 || g->alpha_tex) {
+            rtcSetGeometryIntersectFilterFunction(geo, alpha_filter);
+            rtcSetGeometryOccludedFilterFunction(geo, alpha_filter);
+        }
     } else {
         float s;
         g->radius = sh->radius;
@@ -513,6 +567,8 @@ drt_status drt_accel_create(const struct drt_scene *scene, const struct drt_acce
     /* World shapes. */
     for (int s = 0; s < scene->nshapes && st == DRT_OK; s++) {
         const struct drt_shape *sh = &scene->shapes[s];
+        if (sh->alpha <= 0 && sh->alpha_tex < 0)
+            continue; /* pbrt ignores every hit on it */
         if (sh->object >= 0) {
             if (obj_level[sh->object] < 0) {
                 if (!new_level(a)) {

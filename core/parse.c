@@ -325,6 +325,10 @@ struct parser {
     int cur_object; /* index of the object being defined, or -1 */
 
     struct map named_materials, spectrum_textures, float_textures_map, objects, coordsys_map;
+    /* The "alpha" of the Shape being read, for new_shape */
+    float shape_alpha;
+    int shape_alpha_tex;
+    struct drt_loc shape_alpha_loc;
     struct float_tex *ftex;
     int nftex, capftex;
     struct material_src *msrc; /* parallel to scene->materials */
@@ -1704,7 +1708,7 @@ static drt_status p_float_tex_ref(struct parser *P, struct plist *pl, const char
         return DRT_OK;
     }
     warnf(p->loc, "%s: \"%s\" takes only a constant float texture%s (\"%s\"); using %g", pl->what, p->name,
-          P->ftex[i].tex >= 0 ? " in drt (image textures: roughness, scale and mix factors)" : "", p->str[0], (double)def);
+          P->ftex[i].tex >= 0 ? " in drt (image textures: roughness, bump, alpha, scale and mix factors)" : "", p->str[0], (double)def);
     return DRT_OK;
 }
 
@@ -2486,6 +2490,14 @@ static drt_status new_shape(struct parser *P, enum drt_shape_kind kind, struct d
     sh->object = P->cur_object;
     sh->reverse_orientation = P->gs.reverse;
     sh->loc = loc;
+    sh->alpha = P->shape_alpha;
+    sh->alpha_tex = P->shape_alpha_tex;
+    if (kind != DRT_SHAPE_MESH && (sh->alpha_tex >= 0 || (sh->alpha > 0 && sh->alpha < 1))) {
+        warnf(P->shape_alpha_loc, "an \"alpha\" texture or fraction cuts out triangle meshes only; this quadric is "
+                                  "opaque (alpha 0 hides it)");
+        sh->alpha_tex = -1;
+        sh->alpha = 1;
+    }
     if (P->gs.material < 0) {
         /* A NamedMaterial defined later in the file: resolved at the end */
         if (!grow((void **)&P->pend_mat, &P->cappend_mat, P->npend_mat + 1, sizeof *P->pend_mat))
@@ -2713,16 +2725,32 @@ static drt_status check_quadric_range(struct parser *P, float r, float h, struct
     return DRT_OK;
 }
 
+static drt_status do_shape_kind(struct parser *P, const char *type, struct plist *pl, struct drt_loc loc);
+
+/* A shape with pbrt-v4's "alpha" (a float or a float texture) in force for
+ * the shapes it creates (new_shape). */
 static drt_status do_shape(struct parser *P, const char *type, struct plist *pl, struct drt_loc loc)
 {
-    /* Cut-outs are not supported */
-    struct param *alpha = find(pl, "alpha");
-    if (alpha) {
-        alpha->used = true;
-        if (alpha->type != PT_FLOAT || alpha->n != 1 || alpha->num[0] != 1)
-            warnf(alpha->loc, "Shape \"%s\": \"alpha\" (cut-outs) is not supported; the shape is opaque",
-                  type);
-    }
+    float alpha;
+    int tex;
+    bool given;
+    struct param *ap = find(pl, "alpha");
+    TRY(p_float_tex_ref(P, pl, "alpha", 1, &alpha, &given, &tex));
+    if (!isfinite(alpha))
+        return errf(P, DRT_ERR_SCENE, ap ? ap->loc : loc, "Shape \"%s\": \"alpha\" must be finite", type);
+    P->shape_alpha = drt_clampf(alpha, 0, 1);
+    P->shape_alpha_tex = tex;
+    P->shape_alpha_loc = ap ? ap->loc : loc;
+    if (P->gs.area.on && (alpha < 1 || tex >= 0))
+        warnf(P->shape_alpha_loc, "Shape \"%s\": \"alpha\" does not mask an area light's emission in drt", type);
+    drt_status st = do_shape_kind(P, type, pl, loc);
+    P->shape_alpha = 1;
+    P->shape_alpha_tex = -1;
+    return st;
+}
+
+static drt_status do_shape_kind(struct parser *P, const char *type, struct plist *pl, struct drt_loc loc)
+{
     if (strcmp(type, "sphere") == 0) {
         float r, zmin, zmax, phimax;
         TRY(p_float(P, pl, "radius", 1, &r, NULL));
@@ -4120,6 +4148,8 @@ static drt_status load(const char *path, const char *text, const char *name,
     P.sp = sp;
     P.d = d;
     P.cur_object = -1;
+    P.shape_alpha = 1;
+    P.shape_alpha_tex = -1;
     P.film_iso = 100;
     P.film_scale = 1;
     P.gs.ctm[0] = P.gs.ctm[1] = drt_xform_identity();

@@ -169,6 +169,11 @@ struct drt_shape {
     struct drt_anim_xform world_from_object;
     int material;             /* index into materials; always valid */
     int light;                /* index into area_lights, or -1 */
+    /* pbrt-v4's alpha: hits where it is 0 are ignored, below 1 ignored with
+     * probability 1 - alpha; alpha_tex (meshes only) is an imagemap float
+     * texture (index into textures, channel 0) at the hit's uv, or -1 */
+    float alpha;
+    int alpha_tex;
     int object;               /* -1 for world shapes, else index into objects */
     bool reverse_orientation; /* the ReverseOrientation state at definition */
     /* sphere: radius (default 1); disk: radius (1), innerradius (0), height (0) */

@@ -28,6 +28,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../core/imageio.h"
 #include "../core/render.h"
 #include "../effects/effect.h"
 
@@ -819,4 +820,64 @@ Test(render, mix_material_averages_its_two_by_amount)
         drt_image_free(&img);
         drt_scene_destroy(s);
     }
+}
+
+Test(render, alpha_texture_cuts_out_a_mesh)
+{
+    /* A diffuse quad (R = 0.5) whose alpha is a 2x1 point-sampled image
+     * [0 1]: under a uniform sky (L = 1, Whitted's ambient term) the camera
+     * sees the sky (1) through its u < 1/2 half, world x < 0, which pbrt's
+     * LookAt from +z puts on the right of the film, and R L = 0.5 on the
+     * other. */
+    const float alpha[6] = {0, 0, 0, 1, 1, 1};
+    struct drt_diag d = {0};
+    cr_assert_eq(drt_image_write("/tmp/drt_render_alpha.exr", alpha, 2, 1, 3, NULL, NULL, 0, 0, &d), DRT_OK, "%s", d.msg);
+    struct drt_scene *s = load(
+        "LookAt 0 0 5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [20]\n"
+        "Film \"rgb\" \"integer xresolution\" [16] \"integer yresolution\" [16]\n"
+        "WorldBegin\nLightSource \"infinite\" \"rgb L\" [1 1 1]\n"
+        "Texture \"a\" \"float\" \"imagemap\" \"string filename\" \"/tmp/drt_render_alpha.exr\" \"string filter\" \"point\"\n"
+        "Material \"diffuse\" \"rgb reflectance\" [0.5 0.5 0.5]\n"
+        "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-2 -2 0  2 -2 0  2 2 0  -2 2 0]"
+        " \"point2 uv\" [0 0  1 0  1 1  0 1] \"texture alpha\" \"a\"\n");
+    struct drt_image img;
+    render(s, 0, 1, 1, NULL, &img);
+    for (int j = 0; j < 16; j++)
+        for (int i = 0; i < 16; i++) {
+            double want = i < 8 ? 0.5 : 1;
+            cr_expect(fabs(px(&img, i, j)[1] - want) < 1e-5, "pixel (%d,%d): %g, want %g", i, j, (double)px(&img, i, j)[1],
+                      want);
+        }
+    drt_image_free(&img);
+    drt_scene_destroy(s);
+    remove("/tmp/drt_render_alpha.exr");
+}
+
+Test(render, half_alpha_occluder_passes_half_the_light)
+{
+    /* A floor (R = 0.5) lit by a distant light (E = 2) from (0, 1, 1) whose
+     * every shadow ray crosses a quad of constant alpha 0.5 above, out of the
+     * camera's view: each shadow ray passes with probability 1/2, so the
+     * floor reads R E cos(45 deg) / pi / 2 on average.  16 x 16 pixels x 64
+     * samples are 16384 shadow rays: the mean's relative standard deviation
+     * is 1/128; tolerance 3%. */
+    struct drt_scene *s = load(
+        "LookAt 0 0 5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [10]\n"
+        "Film \"rgb\" \"integer xresolution\" [16] \"integer yresolution\" [16]\n"
+        "WorldBegin\nLightSource \"distant\" \"point3 from\" [0 1 1] \"point3 to\" [0 0 0] \"rgb L\" [2 2 2]\n"
+        "Material \"diffuse\" \"rgb reflectance\" [0.5 0.5 0.5]\n"
+        "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-5 -5 0  5 -5 0  5 5 0  -5 5 0]\n"
+        "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-1 1.4 2  1 1.4 2  1 2.6 2  -1 2.6 2]"
+        " \"float alpha\" 0.5\n");
+    struct drt_image img;
+    render(s, (uint64_t)1 << drt_effect_find("aa"), 64, 2, NULL, &img);
+    double sum = 0;
+    for (int j = 0; j < 16; j++)
+        for (int i = 0; i < 16; i++)
+            sum += px(&img, i, j)[1];
+    double mean = sum / 256, want = 0.5 * 2 * cos(M_PI / 4) / M_PI / 2;
+    cr_log_info("half-alpha shadow: floor %.5f, want %.5f", mean, want);
+    cr_expect(fabs(mean - want) < 0.03 * want, "floor %.5f, want %.5f", mean, want);
+    drt_image_free(&img);
+    drt_scene_destroy(s);
 }

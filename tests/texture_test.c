@@ -552,12 +552,12 @@ static void render_lit_quad(const char *material_params, struct drt_image *img)
     drt_scene_destroy(s);
 }
 
-/* The u of the quad seen through the centre of pixel column i (world +x is
- * on the right of the film, u = (x + 1) / 2). */
+/* The u of the quad seen through the centre of pixel column i: pbrt's
+ * LookAt from +z puts world -x on the right of the film; u = (x + 1) / 2. */
 static double quad_u(int i)
 {
     /* fov 20 on the square film: it spans +-5 tan(10 deg) = 0.8816 at z = 0 */
-    double x = (2 * (i + 0.5) / 16 - 1) * 5 * tan(10 * M_PI / 180);
+    double x = -(2 * (i + 0.5) / 16 - 1) * 5 * tan(10 * M_PI / 180);
     return (x + 1) / 2;
 }
 
