@@ -2608,6 +2608,89 @@ static drt_status add_mesh_shape(struct parser *P, struct drt_mesh *m, struct dr
     return attach_area_light(P, si, loc);
 }
 
+/* ---- Quadrics drt has no exact intersector for, as meshes ---- */
+
+/* pbrt-v4's parametric quadric: the point and unit outward normal at
+ * (u, v) in [0, 1]^2, u going round phi in [0, phimax]. */
+struct quadric {
+    enum { Q_SPHERE, Q_CYLINDER, Q_DISK } kind;
+    double r, ri, h, zmin, zmax, theta0, theta1, phimax;
+};
+
+static void quadric_at(const struct quadric *q, double u, double v, float *p, float *n)
+{
+    double phi = u * q->phimax, c = cos(phi), s = sin(phi);
+    double x, y, z, nx, ny, nz;
+    if (q->kind == Q_SPHERE) {
+        double th = q->theta0 + v * (q->theta1 - q->theta0), st = sin(th);
+        nx = st * c, ny = st * s, nz = cos(th);
+        x = q->r * nx, y = q->r * ny, z = q->r * nz;
+    } else if (q->kind == Q_CYLINDER) {
+        x = q->r * c, y = q->r * s, z = q->zmin + v * (q->zmax - q->zmin);
+        nx = c, ny = s, nz = 0;
+    } else {
+        double rho = q->r - v * (q->r - q->ri);
+        x = rho * c, y = rho * s, z = q->h;
+        nx = 0, ny = 0, nz = 1;
+    }
+    p[0] = (float)x, p[1] = (float)y, p[2] = (float)z;
+    n[0] = (float)nx, n[1] = (float)ny, n[2] = (float)nz;
+}
+
+/* A quadric as a grid of nu x nv cells of its (u, v), with pbrt's uvs and
+ * its normals (inward under ReverseOrientation, as pbrt orients quadrics;
+ * drt's mesh geometry faces its vertex normals).  Cells that collapse at a
+ * pole lose their degenerate triangle.  At 256 cells round a full circle
+ * the surface is within 7.6e-5 of the radius from the true one. */
+static drt_status add_quadric_mesh(struct parser *P, const struct quadric *q, int nu, int nv, struct drt_loc loc)
+{
+    struct drt_mesh m;
+    memset(&m, 0, sizeof m);
+    m.nverts = (uint32_t)((nu + 1) * (nv + 1));
+    m.P = malloc((size_t)m.nverts * 3 * sizeof(float));
+    m.N = malloc((size_t)m.nverts * 3 * sizeof(float));
+    m.uv = malloc((size_t)m.nverts * 2 * sizeof(float));
+    m.indices = malloc((size_t)nu * (size_t)nv * 6 * sizeof(uint32_t));
+    if (!m.P || !m.N || !m.uv || !m.indices) {
+        drt_mesh_free(&m);
+        return nomem(P, loc);
+    }
+    float sign = P->gs.reverse ? -1.0f : 1.0f;
+    for (int j = 0; j <= nv; j++)
+        for (int i = 0; i <= nu; i++) {
+            size_t k = (size_t)j * (size_t)(nu + 1) + (size_t)i;
+            double u = (double)i / nu, v = (double)j / nv;
+            quadric_at(q, u, v, m.P + 3 * k, m.N + 3 * k);
+            for (int c = 0; c < 3; c++)
+                m.N[3 * k + (size_t)c] *= sign;
+            m.uv[2 * k] = (float)u;
+            m.uv[2 * k + 1] = (float)v;
+        }
+    for (int j = 0; j < nv; j++)
+        for (int i = 0; i < nu; i++) {
+            uint32_t a = (uint32_t)(j * (nu + 1) + i), b = a + 1, c = a + (uint32_t)(nu + 1), d = c + 1;
+            uint32_t tri[2][3] = {{a, b, d}, {a, d, c}};
+            for (int t = 0; t < 2; t++) {
+                const float *p0 = m.P + 3 * tri[t][0], *p1 = m.P + 3 * tri[t][1], *p2 = m.P + 3 * tri[t][2];
+                drt_vec3 e1 = drt_v3(p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]);
+                drt_vec3 e2 = drt_v3(p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]);
+                drt_vec3 cr = drt_cross(e1, e2);
+                if (drt_dot(cr, cr) == 0)
+                    continue;
+                memcpy(m.indices + 3 * (size_t)m.ntris++, tri[t], sizeof tri[t]);
+            }
+        }
+    if (m.ntris == 0) {
+        drt_mesh_free(&m);
+        warnf(loc, "the shape has no area; skipped");
+        return DRT_OK;
+    }
+    return add_mesh_shape(P, &m, loc);
+}
+
+/* Cells round phimax degrees: 256 for a full turn. */
+static int cells_round(double phimax_deg) { return (int)fmax(4, ceil(256 * phimax_deg / 360)); }
+
 /* trianglemesh, bilinearmesh and loopsubdiv from their parameters. */
 static drt_status mesh_from_params(struct parser *P, struct plist *pl, struct drt_loc loc,
                                    const char *shape, struct drt_mesh *m)
@@ -2759,9 +2842,21 @@ static drt_status do_shape_kind(struct parser *P, const char *type, struct plist
         TRY(p_float(P, pl, "zmin", -r, &zmin, NULL));
         TRY(p_float(P, pl, "zmax", r, &zmax, NULL));
         TRY(p_float(P, pl, "phimax", 360, &phimax, NULL));
-        if (zmin > -r || zmax < r || phimax < 360)
-            warnf(loc, "partial spheres (zmin, zmax, phimax) are not supported; the full sphere is rendered");
         TRY(check_quadric_range(P, r, 0, loc, "sphere"));
+        if (zmin > -r || zmax < r || phimax < 360) {
+            /* pbrt-v4's partial sphere, as a mesh */
+            if (!isfinite(zmin) || !isfinite(zmax) || !isfinite(phimax))
+                return errf(P, DRT_ERR_SCENE, loc, "sphere zmin, zmax and phimax must be finite");
+            double z0 = fmin(zmin, zmax), z1 = fmax(zmin, zmax);
+            struct quadric q = {Q_SPHERE, r, 0, 0, 0, 0, acos(fmax(-1, fmin(1, z0 / r))),
+                                acos(fmax(-1, fmin(1, z1 / r))), fmax(0, fmin(360, phimax)) * DRT_PI / 180};
+            if (!(r > 0) || q.phimax <= 0 || q.theta0 <= q.theta1) {
+                warnf(loc, "the sphere has no area; skipped");
+                return DRT_OK;
+            }
+            int nv = (int)fmax(2, ceil(128 * (q.theta0 - q.theta1) / DRT_PI));
+            return add_quadric_mesh(P, &q, cells_round(phimax), nv, loc);
+        }
         int si;
         TRY(new_shape(P, DRT_SHAPE_SPHERE, loc, &si));
         P->s->shapes[si].radius = r;
@@ -2779,9 +2874,16 @@ static drt_status do_shape_kind(struct parser *P, const char *type, struct plist
         if (ri > r)
             return errf(P, DRT_ERR_SCENE, loc, "disk innerradius %g exceeds its radius %g", (double)ri,
                         (double)r);
-        if (phimax < 360)
-            warnf(loc, "partial disks (phimax) are not supported; the full disk is rendered");
         TRY(check_quadric_range(P, r, h, loc, "disk"));
+        if (phimax < 360) {
+            /* pbrt-v4's partial disk, as a mesh */
+            struct quadric q = {Q_DISK, r, ri, h, 0, 0, 0, 0, fmax(0, phimax) * DRT_PI / 180};
+            if (!(q.phimax > 0) || !(r > ri)) {
+                warnf(loc, "the disk has no area; skipped");
+                return DRT_OK;
+            }
+            return add_quadric_mesh(P, &q, cells_round(phimax), 1, loc);
+        }
         int si;
         TRY(new_shape(P, DRT_SHAPE_DISK, loc, &si));
         P->s->shapes[si].radius = r;
@@ -2827,7 +2929,27 @@ static drt_status do_shape_kind(struct parser *P, const char *type, struct plist
                   (unsigned long)dropped, dropped == 1 ? "" : "s");
         return add_mesh_shape(P, &m, loc);
     }
-    if (strcmp(type, "cylinder") == 0 || strcmp(type, "cone") == 0 ||
+    if (strcmp(type, "cylinder") == 0) {
+        /* pbrt-v4's cylinder (radius 1, zmin -1, zmax 1, phimax 360), as a mesh */
+        float r, zmin, zmax, phimax;
+        TRY(p_float(P, pl, "radius", 1, &r, NULL));
+        TRY(p_float(P, pl, "zmin", -1, &zmin, NULL));
+        TRY(p_float(P, pl, "zmax", 1, &zmax, NULL));
+        TRY(p_float(P, pl, "phimax", 360, &phimax, NULL));
+        if (!(r >= 0))
+            return errf(P, DRT_ERR_SCENE, loc, "cylinder radius must not be negative (got %g)", (double)r);
+        if (!isfinite(zmin) || !isfinite(zmax) || !isfinite(phimax))
+            return errf(P, DRT_ERR_SCENE, loc, "cylinder zmin, zmax and phimax must be finite");
+        TRY(check_quadric_range(P, r, fmaxf(fabsf(zmin), fabsf(zmax)), loc, "cylinder"));
+        struct quadric q = {Q_CYLINDER, r, 0, 0, fmin(zmin, zmax), fmax(zmin, zmax), 0, 0,
+                            fmax(0, fmin(360, phimax)) * DRT_PI / 180};
+        if (!(r > 0) || !(q.zmax > q.zmin) || !(q.phimax > 0)) {
+            warnf(loc, "the cylinder has no area; skipped");
+            return DRT_OK;
+        }
+        return add_quadric_mesh(P, &q, cells_round(phimax), 1, loc);
+    }
+    if (strcmp(type, "cone") == 0 ||
         strcmp(type, "paraboloid") == 0 || strcmp(type, "hyperboloid") == 0 ||
         strcmp(type, "curve") == 0 || strcmp(type, "heightfield") == 0 ||
         strcmp(type, "nurbs") == 0) {

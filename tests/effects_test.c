@@ -1693,3 +1693,65 @@ Test(effects, glossy_coated_conductor_furnace)
             drt_scene_destroy(s);
         }
 }
+
+/* The ground pixel at the origin under one area-light shape (its directives
+ * after Translate 0 0 h), rendered with the area effect. */
+static void ground_under_lamp(const char *shape, double h, double L, int spp, double *got, double *sig)
+{
+    char text[2048];
+    snprintf(text, sizeof text,
+             "LookAt 0 0 1  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [30]\n"
+             "Film \"rgb\" \"integer xresolution\" [1] \"integer yresolution\" [1]\n"
+             "WorldBegin\nAttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [%g %g %g]\n"
+             "Material \"diffuse\" \"rgb reflectance\" [0 0 0]\nTranslate 0 0 %g\n%s\nAttributeEnd\n"
+             "Material \"diffuse\" \"rgb reflectance\" [%g %g %g]\n"
+             "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-50 -50 0 50 -50 0 50 50 0 -50 50 0]\n",
+             L, L, L, h, shape, RHO, RHO, RHO);
+    struct drt_scene *s = load(text);
+    struct drt_image img;
+    render(s, (struct ropt){.effects = fx("area"), .spp = spp, .seed = 5}, &img);
+    *got = val(&img, 0, 0, 0);
+    *sig = sderr(&img, 0, 0, 0);
+    drt_image_free(&img);
+    drt_scene_destroy(s);
+}
+
+Test(effects, partial_sphere_and_cylinder_lamps)
+{
+    /* pbrt-v4's partial spheres and cylinders (drt meshes them, 256 facets
+     * round).  From the ground point below a sphere of radius a at height h
+     * only the cap z < -a^2/h is visible, inside the lower hemisphere: that
+     * half alone gives the whole sphere's E = pi L a^2 / h^2, and the upper
+     * half (one-sided, emitting outward) gives nothing.  A horizontal
+     * cylinder (axis along x, x in [-2, 2]) against the irradiance
+     * integral over its surface by quadrature.  Pixel = rho E / pi, within
+     * 3 sigma plus 0.3% (the facets). */
+    const double a = 0.5, h = 2, L = 3;
+    double got, sig;
+    ground_under_lamp("Shape \"sphere\" \"float radius\" 0.5 \"float zmax\" 0", h, L, 16384, &got, &sig);
+    double want = RHO * L * a * a / (h * h);
+    cr_log_info("lower hemisphere: %.6f, want %.6f, sigma %.2g", got, want, sig);
+    cr_expect(fabs(got - want) <= 3 * sig + 3e-3 * want, "lower hemisphere: %.6f, want %.6f (sigma %.2g)", got, want, sig);
+    ground_under_lamp("Shape \"sphere\" \"float radius\" 0.5 \"float zmin\" 0", h, L, 1024, &got, &sig);
+    cr_expect(got == 0, "upper hemisphere: %.6g, want 0", got);
+
+    const double len = 2;
+    ground_under_lamp("Rotate 90 0 1 0\nShape \"cylinder\" \"float radius\" 0.5 \"float zmin\" -2 \"float zmax\" 2", h, L,
+                      16384, &got, &sig);
+    /* q = (x, a cos p, h + a sin p), outward normal (0, cos p, sin p):
+     * E = L int cos_r cos_e / |q|^2 a dp dx where it faces the origin */
+    double E = 0;
+    const int nx = 2000, np = 2000;
+    for (int i = 0; i < nx; i++)
+        for (int j = 0; j < np; j++) {
+            double x = -len + 2 * len * (i + 0.5) / nx, ph = 2 * PI_D * (j + 0.5) / np;
+            double qy = a * cos(ph), qz = h + a * sin(ph), d2 = x * x + qy * qy + qz * qz, d = sqrt(d2);
+            double ce = -(a + h * sin(ph)) / d, cr = qz / d;
+            if (ce > 0)
+                E += L * cr * ce / d2 * a * (2 * PI_D / np) * (2 * len / nx);
+        }
+    want = RHO * E / PI_D;
+    cr_log_info("cylinder: %.6f, want %.6f, sigma %.2g", got, want, sig);
+    cr_expect(fabs(got - want) <= 3 * sig + 3e-3 * want, "cylinder: %.6f, want %.6f (sigma %.2g)", got, want, sig);
+    cr_expect(sig < 0.02 * want, "cylinder: sigma %.2g", sig);
+}

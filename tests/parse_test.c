@@ -1232,10 +1232,30 @@ Test(parse, unsupported_shapes_warn)
     struct drt_scene *s = ok("WorldBegin\nShape \"cylinder\" \"float radius\" 1\nShape \"curve\"\n"
                              "Shape \"sphere\" \"float zmax\" 0.5\n"
                              "Shape \"loopsubdiv\" \"integer levels\" 2 \"point3 P\" [0 0 0 1 0 0 0 1 0] \"integer indices\" [0 1 2]\n");
-    cr_assert_eq(s->nshapes, 2);
-    cr_assert(strstr(warnings, "\"cylinder\" is not supported"), "%s", warnings);
-    cr_assert(strstr(warnings, "partial spheres"), "%s", warnings);
+    /* the cylinder and the partial sphere are meshes with pbrt's uvs and
+     * outward normals; the curve is skipped */
+    cr_assert_eq(s->nshapes, 3);
+    cr_assert(strstr(warnings, "\"curve\" is not supported"), "%s", warnings);
+    cr_assert(!strstr(warnings, "cylinder"), "%s", warnings);
     cr_assert(strstr(warnings, "control mesh"), "%s", warnings);
+    const struct drt_shape *cyl = &s->shapes[0], *cap = &s->shapes[1];
+    cr_assert_eq(cyl->kind, DRT_SHAPE_MESH);
+    cr_assert_eq(cyl->nverts, 257 * 2);
+    cr_assert_eq(cyl->ntris, 256 * 2);
+    for (uint32_t v = 0; v < cyl->nverts; v++) {
+        const float *p = cyl->P + 3 * v, *n = cyl->N + 3 * v;
+        cr_assert_float_eq(p[0] * p[0] + p[1] * p[1], 1, 1e-5f);
+        cr_assert_float_eq(n[0], p[0], 1e-6f);
+        cr_assert(fabsf(p[2]) == 1);
+    }
+    /* v = (z - zmin) / (zmax - zmin), u = phi / phimax */
+    cr_assert_float_eq(cyl->uv[2 * 257 + 1], 1, 0);
+    cr_assert_eq(cap->kind, DRT_SHAPE_MESH);
+    for (uint32_t v = 0; v < cap->nverts; v++) {
+        const float *p = cap->P + 3 * v;
+        cr_assert(p[2] >= -1 - 1e-6f && p[2] <= 0.5f + 1e-6f, "z %g", (double)p[2]);
+        cr_assert_float_eq(p[0] * p[0] + p[1] * p[1] + p[2] * p[2], 1, 1e-5f);
+    }
     drt_scene_destroy(s);
 }
 
