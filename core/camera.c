@@ -46,9 +46,14 @@ void drt_camera_ray(const struct drt_camera *c, const struct drt_camera_sample *
     }
     d = drt_normalize(d);
 
-    struct drt_xform x = c->moving ? drt_anim_xform_at(&c->world_from_camera, cs->time) : c->world_from_camera_open;
-    r->o = drt_xform_point(&x, o);
-    r->d = drt_normalize(drt_xform_vector(&x, d));
+    struct drt_xform moved;
+    const struct drt_xform *x = &c->world_from_camera_open;
+    if (c->moving) {
+        moved = drt_anim_xform_at(&c->world_from_camera, cs->time);
+        x = &moved;
+    }
+    r->o = drt_xform_point(x, o);
+    r->d = drt_normalize(drt_xform_vector(x, d));
     r->tmin = 0;
     r->tmax = INFINITY;
     r->time = cs->time;

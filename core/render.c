@@ -403,7 +403,7 @@ struct pixel_acc {
     int n;
 };
 
-static void pixel_add(struct pixel_acc *a, struct tls *t, drt_rgb L, float w)
+static void pixel_add(struct pixel_acc *a, struct tls *t, drt_rgb L, float w, bool moments)
 {
     if (!drt_rgb_is_finite(L) || !isfinite(w)) {
         t->bad++;
@@ -412,8 +412,11 @@ static void pixel_add(struct pixel_acc *a, struct tls *t, drt_rgb L, float w)
     double v[3] = {L.r, L.g, L.b};
     a->n++;
     a->wsum += w;
-    for (int ch = 0; ch < 3; ch++) {
+    for (int ch = 0; ch < 3; ch++)
         a->sum[ch] += (double)w * v[ch];
+    if (!moments)
+        return; /* only the variance channels read them; their divisions cost ~3% of a render */
+    for (int ch = 0; ch < 3; ch++) {
         double dlt = v[ch] - a->mean[ch];
         a->mean[ch] += dlt / a->n;
         a->m2[ch] += dlt * (v[ch] - a->mean[ch]);
@@ -483,7 +486,7 @@ static bool render_block(struct ctx *c, struct tls *t, int x0, int y0, int bw, i
         for (int k = 0; k < n; k++) {
             struct origin o = {true, false, false, 0, r[k].o, false};
             drt_rgb L = shade(c, t, &r[k], hits >> k & 1 ? &h[k] : NULL, 0, 0, key[k], drt_rgb_all(1), &o);
-            pixel_add(&acc[k], t, L, w[k]);
+            pixel_add(&acc[k], t, L, w[k], c->img->nch > 3);
         }
     }
     for (int k = 0; k < n; k++)
