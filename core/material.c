@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "../samplers/hash.h"
+#include "layered.h"
 #include "microfacet.h"
 #include "texture.h"
 
@@ -192,6 +193,11 @@ void drt_material_bsdf(const struct drt_scene *scene, const struct drt_material 
         b->coat_eta = eta;
         b->coat_thickness = m->thickness;
         b->coat_visits = m->coat_maxdepth > 0 ? (m->coat_maxdepth + 1) / 2 : 0;
+        b->coat_maxdepth = m->coat_maxdepth;
+        b->coat_ax = a->ax;
+        b->coat_ay = a->ay;
+        /* a smooth conductor is a delta only under a smooth coat */
+        b->specular = b->specular && a->specular;
         out->nlobes = 2;
         break;
     }
@@ -218,6 +224,9 @@ void drt_material_bsdf(const struct drt_scene *scene, const struct drt_material 
         if (m->kind == DRT_MAT_COATED) {
             b->coat_eta = a->eta;
             b->coat_thickness = m->thickness;
+            b->coat_maxdepth = m->coat_maxdepth;
+            b->coat_ax = a->ax;
+            b->coat_ay = a->ay;
             b->coat_scale = coat_base_scale(b->color, a->eta, m->thickness, m->coat_maxdepth);
         }
         out->nlobes = 2;
@@ -408,16 +417,10 @@ static drt_rgb dielectric_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi)
     return drt_rgb_scale(l->color_t, ft / (etap * etap));
 }
 
-/* A conductor under a smooth coat, as the expected value of pbrt-v4's
- * layered walk.  Light refracts in at wo, is reflected by the conductor
- * between the refracted directions, and refracts out at wi:
- *     f1 = T(wo) T(wi) Tr(wo') Tr(wi') / eta^2  f_c(wo', wi')
- * (exact).  What the coat reflects back down meets the conductor again; for
- * a smooth conductor all of it stays in the mirror direction, a factor
+/* What the coat reflects back down meets a smooth conductor again, all of
+ * it in the mirror direction: the factor
  *     S(w) = sum_{j<K} (F(w) F_c(w') Tr(w')^2)^j
- * per channel (exact), and a rough one gets sqrt(S(wo) S(wi)), which keeps
- * f reciprocal (an approximation: the later bounces are as wide as the
- * first).  K = coat_visits. */
+ * per channel, K = coat_visits (exact: pbrt-v4's walk in expectation). */
 static drt_rgb coat_bounces(const struct drt_lobe *l, float cos_o)
 {
     float c = fabsf(cos_o), eta = l->coat_eta;
@@ -431,17 +434,6 @@ static drt_rgb coat_bounces(const struct drt_lobe *l, float cos_o)
     return drt_rgb_make(S[0], S[1], S[2]);
 }
 
-static drt_rgb coated_conductor_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi)
-{
-    if (wo.z * wi.z <= 0 || l->coat_visits <= 0)
-        return drt_rgb_all(0);
-    float eta = l->coat_eta;
-    drt_rgb f = ggx_reflect_f(l, drt_coat_inside(wo, eta), drt_coat_inside(wi, eta), true);
-    float t = coat_transmit(l, wo.z) * coat_transmit(l, wi.z) / (eta * eta);
-    drt_rgb so = coat_bounces(l, wo.z), si = coat_bounces(l, wi.z);
-    return drt_rgb_make(f.r * t * sqrtf(so.r * si.r), f.g * t * sqrtf(so.g * si.g), f.b * t * sqrtf(so.b * si.b));
-}
-
 drt_rgb drt_lobe_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi)
 {
     if (l->specular)
@@ -450,12 +442,14 @@ drt_rgb drt_lobe_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi)
     case DRT_LOBE_DIFFUSE: {
         if (wo.z * wi.z <= 0)
             return drt_rgb_all(0);
+        if (l->coat_eta > 0 && drt_layered_walks(l))
+            return drt_layered_f(l, wo, wi); /* a rough coat */
         if (l->coat_eta > 0)
             return drt_rgb_scale(l->coat_scale, DRT_INV_PI * coat_transmit(l, wi.z) * coat_transmit(l, wo.z));
         return drt_rgb_scale(l->color, DRT_INV_PI);
     }
     case DRT_LOBE_CONDUCTOR:
-        return l->coat_eta > 0 ? coated_conductor_f(l, wo, wi) : ggx_reflect_f(l, wo, wi, true);
+        return l->coat_eta > 0 ? drt_layered_f(l, wo, wi) : ggx_reflect_f(l, wo, wi, true);
     case DRT_LOBE_COAT:
         return ggx_reflect_f(l, wo, wi, false);
     case DRT_LOBE_DIELECTRIC:

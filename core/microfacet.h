@@ -64,6 +64,28 @@ static inline float drt_ggx_d_visible(drt_vec3 w, drt_vec3 wm, float ax, float a
     return drt_ggx_g1(w, ax, ay) / c * drt_ggx_d(wm, ax, ay) * fabsf(drt_dot(w, wm));
 }
 
+/* A visible normal seen from w (either side) for u in [0,1)^2: Heitz 2018,
+ * "Sampling the GGX Distribution of Visible Normals", in pbrt-v4's form;
+ * its density is drt_ggx_d_visible(w, wm). */
+static inline drt_vec3 drt_ggx_sample_wm(drt_vec3 w, float ax, float ay, float u0, float u1)
+{
+    /* Stretch to the hemisphere configuration. */
+    drt_vec3 wh = drt_normalize(drt_v3(ax * w.x, ay * w.y, w.z));
+    if (wh.z < 0)
+        wh = drt_neg(wh);
+    drt_vec3 t1 = wh.z < 0.99999f ? drt_normalize(drt_cross(drt_v3(0, 0, 1), wh)) : drt_v3(1, 0, 0);
+    drt_vec3 t2 = drt_cross(wh, t1);
+    /* Uniform disk point, warped to the projected visible hemisphere. */
+    float r = sqrtf(u0), phi = 2 * DRT_PI * u1;
+    float px = r * cosf(phi), py = r * sinf(phi);
+    float h = sqrtf(1 - px * px);
+    float s = (1 + wh.z) / 2;
+    py = (1 - s) * h + s * py;
+    float pz = drt_safe_sqrt(1 - px * px - py * py);
+    drt_vec3 nh = drt_add(drt_add(drt_mul(t1, px), drt_mul(t2, py)), drt_mul(wh, pz));
+    return drt_normalize(drt_v3(ax * nh.x, ay * nh.y, fmaxf(1e-6f, nh.z)));
+}
+
 /* Unpolarised Fresnel reflectance of a dielectric interface; cos_i is the
  * cosine on the incident side (negative: arriving from inside), eta the
  * relative IOR inside/outside.  Total internal reflection gives 1. */
@@ -117,8 +139,6 @@ static inline drt_rgb drt_fresnel_complex(float cos_i, drt_rgb eta, drt_rgb k)
                         drt_fresnel_complex1(cos_i, eta.b, k.b));
 }
 
-/* Refract wi about n (same side as wi) with relative IOR eta (transmitted /
- * incident side); false on total internal reflection. */
 /* Under a smooth coat of IOR eta (inside / outside): the direction inside
  * the layer, mirrored to point away from the base like w, whose refraction
  * out of the coat is w.  Its tangential part is w's over eta. */
@@ -139,6 +159,8 @@ static inline bool drt_coat_outside(drt_vec3 u, float eta, drt_vec3 *w)
     return true;
 }
 
+/* Refract wi about n (same side as wi) with relative IOR eta (transmitted /
+ * incident side); false on total internal reflection. */
 static inline bool drt_refract(drt_vec3 wi, drt_vec3 n, float eta, drt_vec3 *wt)
 {
     float cos_i = drt_dot(n, wi);

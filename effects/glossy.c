@@ -17,26 +17,21 @@
 
 static drt_vec3 sample_wm(drt_vec3 w, float ax, float ay, const float *u)
 {
-    /* Stretch to the hemisphere configuration. */
-    drt_vec3 wh = drt_normalize(drt_v3(ax * w.x, ay * w.y, w.z));
-    if (wh.z < 0)
-        wh = drt_neg(wh);
-    drt_vec3 t1 = wh.z < 0.99999f ? drt_normalize(drt_cross(drt_v3(0, 0, 1), wh)) : drt_v3(1, 0, 0);
-    drt_vec3 t2 = drt_cross(wh, t1);
-    /* Uniform disk point, warped to the projected visible hemisphere. */
-    float r = sqrtf(u[0]), phi = 2 * DRT_PI * u[1];
-    float px = r * cosf(phi), py = r * sinf(phi);
-    float h = sqrtf(1 - px * px);
-    float s = (1 + wh.z) / 2;
-    py = (1 - s) * h + s * py;
-    float pz = drt_safe_sqrt(1 - px * px - py * py);
-    drt_vec3 nh = drt_add(drt_add(drt_mul(t1, px), drt_mul(t2, py)), drt_mul(wh, pz));
-    return drt_normalize(drt_v3(ax * nh.x, ay * nh.y, fmaxf(1e-6f, nh.z)));
+    return drt_ggx_sample_wm(w, ax, ay, u[0], u[1]);
 }
 
 static float reflect_pdf(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wm)
 {
     return drt_ggx_d_visible(wo, wm, l->ax, l->ay) / (4 * fabsf(drt_dot(wo, wm)));
+}
+
+/* A conductor under a coat is sampled as a GGX reflection between the
+ * refracted directions, as wide as the wider of the conductor and the
+ * interface (core/layered.c evaluates the real lobe). */
+static float coat_proposal_pdf(const struct drt_lobe *l, drt_vec3 w, drt_vec3 wm)
+{
+    float ax = fmaxf(l->ax, l->coat_ax), ay = fmaxf(l->ay, l->coat_ay);
+    return drt_ggx_d_visible(w, wm, ax, ay) / (4 * fabsf(drt_dot(w, wm)));
 }
 
 static float phong_pdf(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi)
@@ -96,11 +91,12 @@ static bool scatter(const void *state, const float *u, const struct drt_lobe *l,
          * directions, then refracted out (light past the critical angle
          * stays inside); the pdf changes measure by cos / (eta^2 cos'). */
         drt_vec3 ui = drt_coat_inside(w, l->coat_eta);
-        drt_vec3 wm = sample_wm(ui, l->ax, l->ay, u);
+        float ax = fmaxf(l->ax, l->coat_ax), ay = fmaxf(l->ay, l->coat_ay);
+        drt_vec3 wm = sample_wm(ui, ax, ay, u);
         drt_vec3 uo = drt_reflect(ui, wm), wi;
         if (uo.z <= 0 || !drt_coat_outside(uo, l->coat_eta, &wi))
             return false;
-        out->pdf = reflect_pdf(l, ui, wm) * wi.z / (l->coat_eta * l->coat_eta * uo.z);
+        out->pdf = coat_proposal_pdf(l, ui, wm) * wi.z / (l->coat_eta * l->coat_eta * uo.z);
         out->wi = flip ? drt_neg(wi) : wi;
         return true;
     }
@@ -130,7 +126,7 @@ static float scatter_pdf(const void *state, const struct drt_lobe *l, drt_vec3 w
             drt_vec3 wm = drt_normalize(drt_add(ui, uo));
             if (wm.z < 0)
                 wm = drt_neg(wm);
-            return reflect_pdf(l, ui, wm) * fabsf(wi.z) / (l->coat_eta * l->coat_eta * fabsf(uo.z));
+            return coat_proposal_pdf(l, ui, wm) * fabsf(wi.z) / (l->coat_eta * l->coat_eta * fabsf(uo.z));
         }
         drt_vec3 wm = drt_normalize(drt_add(wo, wi));
         if (wm.z < 0)

@@ -28,6 +28,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "../core/layered.h"
 #include "../core/material.h"
 #include "../core/microfacet.h"
 
@@ -731,5 +732,42 @@ Test(material, smooth_coated_conductor_matches_the_layered_walk)
         double drt = coat[0].weight.g + base[0].weight.g;
         cr_log_info("smooth coatedconductor theta %2.0f: drt %.5f, walk %.5f", thetas[i], drt, walk);
         cr_expect(fabs(drt - walk) <= 4e-3, "theta %g: drt %.5f, walk %.5f", thetas[i], drt, walk);
+    }
+}
+
+struct walk_ctx {
+    const struct drt_lobe *l;
+    drt_vec3 wo;
+};
+
+static double walk_cos(const void *vctx, drt_vec3 wi)
+{
+    const struct walk_ctx *c = vctx;
+    return wi.z > 0 ? drt_layered_f(c->l, c->wo, wi).g * wi.z : 0;
+}
+
+Test(material, layered_walk_matches_the_smooth_closed_forms)
+{
+    /* core/layered.c's walk is what evaluates rough coats; on a smooth coat
+     * over a diffuse base drt has the walk's expected value in closed form
+     * (itself held to a photon simulation above).  The walk's albedo, by
+     * quadrature of its noisy estimates (288000 direction pairs), must agree
+     * within 1%: the estimates' own noise averages out to well below that. */
+    const double Rs[] = {0.5, 1.0};
+    for (int r = 0; r < 2; r++) {
+        struct drt_bsdf b;
+        coated_bsdf((float)Rs[r], 0.01f, 10, &b);
+        cr_assert(!drt_layered_walks(&b.lobe[1]), "a smooth coat has its closed form");
+        const double thetas[] = {0, 60};
+        for (int i = 0; i < 2; i++) {
+            drt_vec3 wo = dir_theta(thetas[i]);
+            struct walk_ctx w = {&b.lobe[1], wo};
+            struct diffuse_ctx c = {&b.lobe[1], wo};
+            double walk = integrate_sphere(walk_cos, &w, drt_v3(0, 0, 1), 1500, 192);
+            double closed = integrate_sphere(diffuse_cos, &c, drt_v3(0, 0, 1), 1500, 192);
+            cr_log_info("coateddiffuse R=%.1f theta %2.0f: walk %.5f, closed form %.5f", Rs[r], thetas[i], walk, closed);
+            cr_expect(fabs(walk - closed) <= 0.01 * closed, "R %.1f theta %g: walk %.5f, closed form %.5f", Rs[r],
+                      thetas[i], walk, closed);
+        }
     }
 }
