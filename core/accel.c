@@ -777,18 +777,27 @@ static drt_vec3 m34_inv_point(const float m[12], drt_vec3 p)
     return drt_mul(drt_v3(drt_dot(r0, q), drt_dot(r1, q), drt_dot(r2, q)), 1 / det);
 }
 
-void drt_accel_surface(const struct drt_accel *a, const struct drt_ray *r, const struct drt_isect *h,
-                       struct drt_surface *s)
+/* The geometry a hit is on, and for an instance (true) its transform at the ray's time. */
+static bool hit_geom(const struct drt_accel *a, const struct drt_ray *r, const struct drt_isect *h,
+                     const struct geom **g, float m[12])
 {
     const struct level *lv = &a->levels[0];
-    float m[12];
     bool inst = h->inst != RTC_INVALID_GEOMETRY_ID;
     if (inst) {
         const struct top_entry *te = &a->top[h->inst];
         lv = &a->levels[te->child];
         rtcGetGeometryTransform(te->inst, embree_time(a, r->time), RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, m);
     }
-    const struct geom *g = &lv->geoms[h->geom];
+    *g = &lv->geoms[h->geom];
+    return inst;
+}
+
+void drt_accel_surface(const struct drt_accel *a, const struct drt_ray *r, const struct drt_isect *h,
+                       struct drt_surface *s)
+{
+    const struct geom *g;
+    float m[12];
+    bool inst = hit_geom(a, r, h, &g, m);
     drt_vec3 pw = drt_madd(r->o, r->d, h->t);
     drt_vec3 p = inst ? m34_inv_point(m, pw) : pw; /* point in the holding scene's space */
     drt_vec3 ng, ns;
@@ -883,15 +892,9 @@ static drt_vec3 m34_vector(const float m[12], drt_vec3 v)
 void drt_accel_surface_derivs(const struct drt_accel *a, const struct drt_ray *r, const struct drt_isect *h,
                               const struct drt_surface *s, drt_vec3 *dpdu, drt_vec3 *dpdv)
 {
-    const struct level *lv = &a->levels[0];
+    const struct geom *g;
     float m[12];
-    bool inst = h->inst != RTC_INVALID_GEOMETRY_ID;
-    if (inst) {
-        const struct top_entry *te = &a->top[h->inst];
-        lv = &a->levels[te->child];
-        rtcGetGeometryTransform(te->inst, embree_time(a, r->time), RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, m);
-    }
-    const struct geom *g = &lv->geoms[h->geom];
+    bool inst = hit_geom(a, r, h, &g, m);
     drt_vec3 du = drt_v3(0, 0, 0), dv = drt_v3(0, 0, 0);
     if (g->kind == G_TRI) {
         /* pbrt-v4's Triangle: solve dp = dpdu du + dpdv dv over two edges */

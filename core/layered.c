@@ -68,18 +68,11 @@ struct sample {
  * eta'^2, importance transport (the exit's presample) does not. */
 static float iface_f(const struct iface *t, drt_vec3 wo, drt_vec3 wi, bool radiance)
 {
-    if (t->smooth || wo.z == 0 || wi.z == 0)
+    float etap;
+    drt_vec3 wm;
+    if (t->smooth || !drt_dielectric_half(wo, wi, t->eta, &wm, &etap))
         return 0;
     bool reflect = same_side(wo, wi);
-    float etap = reflect ? 1 : (wo.z > 0 ? t->eta : 1 / t->eta);
-    drt_vec3 wm = drt_add(drt_mul(wi, etap), wo);
-    if (drt_dot(wm, wm) == 0)
-        return 0;
-    wm = drt_normalize(wm);
-    if (wm.z < 0)
-        wm = drt_neg(wm);
-    if (drt_dot(wm, wi) * wi.z < 0 || drt_dot(wm, wo) * wo.z < 0)
-        return 0;
     float F = drt_fresnel_dielectric(drt_dot(wo, wm), t->eta);
     float D = drt_ggx_d(wm, t->ax, t->ay), G = drt_ggx_g(wo, wi, t->ax, t->ay);
     if (reflect)
@@ -91,18 +84,11 @@ static float iface_f(const struct iface *t, drt_vec3 wo, drt_vec3 wi, bool radia
 
 static float iface_pdf(const struct iface *t, drt_vec3 wo, drt_vec3 wi, int flags)
 {
-    if (t->smooth || wo.z == 0 || wi.z == 0)
+    float etap;
+    drt_vec3 wm;
+    if (t->smooth || !drt_dielectric_half(wo, wi, t->eta, &wm, &etap))
         return 0;
     bool reflect = same_side(wo, wi);
-    float etap = reflect ? 1 : (wo.z > 0 ? t->eta : 1 / t->eta);
-    drt_vec3 wm = drt_add(drt_mul(wi, etap), wo);
-    if (drt_dot(wm, wm) == 0)
-        return 0;
-    wm = drt_normalize(wm);
-    if (wm.z < 0)
-        wm = drt_neg(wm);
-    if (drt_dot(wm, wi) * wi.z < 0 || drt_dot(wm, wo) * wo.z < 0)
-        return 0;
     float R = drt_fresnel_dielectric(drt_dot(wo, wm), t->eta), T = 1 - R;
     float pr = flags & REFLECT ? R : 0, pt = flags & TRANSMIT ? T : 0;
     if (pr + pt <= 0)

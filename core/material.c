@@ -393,20 +393,11 @@ static drt_rgb ggx_reflect_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi,
 
 static drt_rgb dielectric_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi)
 {
-    float co = wo.z, ci = wi.z;
-    if (co == 0 || ci == 0)
+    float co = wo.z, ci = wi.z, etap;
+    drt_vec3 wm;
+    if (!drt_dielectric_half(wo, wi, l->eta, &wm, &etap))
         return drt_rgb_all(0);
     bool reflect = co * ci > 0;
-    float etap = reflect ? 1 : (co > 0 ? l->eta : 1 / l->eta);
-    drt_vec3 wm = drt_add(drt_mul(wi, etap), wo);
-    if (drt_dot(wm, wm) == 0)
-        return drt_rgb_all(0);
-    wm = drt_normalize(wm);
-    if (wm.z < 0)
-        wm = drt_neg(wm);
-    /* Discard back-facing microfacets. */
-    if (drt_dot(wm, wi) * ci < 0 || drt_dot(wm, wo) * co < 0)
-        return drt_rgb_all(0);
     float F = drt_fresnel_dielectric(drt_dot(wo, wm), l->eta);
     float D = drt_ggx_d(wm, l->ax, l->ay), G = drt_ggx_g(wo, wi, l->ax, l->ay);
     if (reflect)

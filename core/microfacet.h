@@ -86,6 +86,25 @@ static inline drt_vec3 drt_ggx_sample_wm(drt_vec3 w, float ax, float ay, float u
     return drt_normalize(drt_v3(ax * nh.x, ay * nh.y, fmaxf(1e-6f, nh.z)));
 }
 
+/* pbrt-v4's generalized half vector of a rough dielectric for wo and wi
+ * (either side, neither grazing): wm, facing +z, and the relative IOR
+ * etap of the pair (1 for a reflection).  False where pbrt's f and pdf
+ * are 0: no half vector, or a back-facing microfacet. */
+static inline bool drt_dielectric_half(drt_vec3 wo, drt_vec3 wi, float eta, drt_vec3 *wm, float *etap)
+{
+    if (wo.z == 0 || wi.z == 0)
+        return false;
+    *etap = wo.z * wi.z > 0 ? 1 : (wo.z > 0 ? eta : 1 / eta);
+    drt_vec3 m = drt_add(drt_mul(wi, *etap), wo);
+    if (drt_dot(m, m) == 0)
+        return false;
+    m = drt_normalize(m);
+    if (m.z < 0)
+        m = drt_neg(m);
+    *wm = m;
+    return drt_dot(m, wi) * wi.z >= 0 && drt_dot(m, wo) * wo.z >= 0;
+}
+
 /* Unpolarised Fresnel reflectance of a dielectric interface; cos_i is the
  * cosine on the incident side (negative: arriving from inside), eta the
  * relative IOR inside/outside.  Total internal reflection gives 1. */

@@ -133,14 +133,9 @@ static float scatter_pdf(const void *state, const struct drt_lobe *l, drt_vec3 w
             wm = drt_neg(wm);
         return reflect_pdf(l, wo, wm);
     }
-    float etap = reflect ? 1 : (co > 0 ? l->eta : 1 / l->eta);
-    drt_vec3 wm = drt_add(drt_mul(wi, etap), wo);
-    if (drt_dot(wm, wm) == 0)
-        return 0;
-    wm = drt_normalize(wm);
-    if (wm.z < 0)
-        wm = drt_neg(wm);
-    if (drt_dot(wm, wi) * ci < 0 || drt_dot(wm, wo) * co < 0)
+    float etap;
+    drt_vec3 wm;
+    if (!drt_dielectric_half(wo, wi, l->eta, &wm, &etap))
         return 0;
     float R = drt_fresnel_dielectric(drt_dot(wo, wm), l->eta), T = 1 - R;
     float pm = drt_ggx_d_visible(wo, wm, l->ax, l->ay);

@@ -518,31 +518,40 @@ Test(effects, area_off_shadow_is_hard)
     drt_scene_destroy(s);
 }
 
+/* The ground pixel at the origin under one area-light shape (its directives
+ * after Translate 0 0 h), rendered with the area effect. */
+static void ground_under_lamp(const char *shape, double h, double L, int spp, double *got, double *sig)
+{
+    char text[2048];
+    snprintf(text, sizeof text,
+             "LookAt 0 0 1  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [30]\n"
+             "Film \"rgb\" \"integer xresolution\" [1] \"integer yresolution\" [1]\n"
+             "WorldBegin\nAttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [%g %g %g]\n"
+             "Material \"diffuse\" \"rgb reflectance\" [0 0 0]\nTranslate 0 0 %g\n%s\nAttributeEnd\n"
+             "Material \"diffuse\" \"rgb reflectance\" [%g %g %g]\n"
+             "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-50 -50 0 50 -50 0 50 50 0 -50 50 0]\n",
+             L, L, L, h, shape, RHO, RHO, RHO);
+    struct drt_scene *s = load(text);
+    struct drt_image img;
+    render(s, (struct ropt){.effects = fx("area"), .spp = spp, .seed = 5}, &img);
+    *got = val(&img, 0, 0, 0);
+    *sig = sderr(&img, 0, 0, 0);
+    drt_image_free(&img);
+    drt_scene_destroy(s);
+}
+
 Test(effects, area_disk_on_axis)
 {
     /* A disk of radius a at height h facing down (ReverseOrientation of +z):
      * E = pi L a^2 / (h^2 + a^2) on its axis. */
     const double a = 0.5, h = 2, L = 3;
-    char text[2048];
-    snprintf(
-        text, sizeof text,
-        "LookAt 0 0 1  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [30]\n"
-        "Film \"rgb\" \"integer xresolution\" [1] \"integer yresolution\" [1]\n"
-        "WorldBegin\nAttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [%g %g %g]\n"
-        "Material \"diffuse\" \"rgb reflectance\" [0 0 0]\nTranslate 0 0 %g\nReverseOrientation\n"
-        "Shape \"disk\" \"float radius\" %g\nAttributeEnd\nMaterial \"diffuse\" \"rgb reflectance\" [%g %g %g]\n"
-        "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-50 -50 0 50 -50 0 50 50 0 -50 50 0]\n",
-        L, L, L, h, a, RHO, RHO, RHO);
-    struct drt_scene *s = load(text);
-    struct drt_image img;
-    render(s, (struct ropt){.effects = fx("area"), .spp = 1024, .seed = 3}, &img);
-    double want = RHO * L * a * a / (h * h + a * a), got = val(&img, 0, 0, 0), sig = sderr(&img, 0, 0, 0);
+    double got, sig;
+    ground_under_lamp("ReverseOrientation\nShape \"disk\" \"float radius\" 0.5", h, L, 1024, &got, &sig);
+    double want = RHO * L * a * a / (h * h + a * a);
     cr_log_info("disk light: %.6f, want %.6f, sigma %.2g", got, want, sig);
     cr_expect(fabs(got - want) <= 3 * sig, "disk on axis: %.6f, want rho L a^2/(h^2+a^2) = %.6f (sigma %.2g)", got,
               want, sig);
     cr_expect(sig < 0.01 * want);
-    drt_image_free(&img);
-    drt_scene_destroy(s);
 }
 
 Test(effects, area_sphere_light)
@@ -1692,28 +1701,6 @@ Test(effects, glossy_coated_conductor_furnace)
             drt_image_free(&img);
             drt_scene_destroy(s);
         }
-}
-
-/* The ground pixel at the origin under one area-light shape (its directives
- * after Translate 0 0 h), rendered with the area effect. */
-static void ground_under_lamp(const char *shape, double h, double L, int spp, double *got, double *sig)
-{
-    char text[2048];
-    snprintf(text, sizeof text,
-             "LookAt 0 0 1  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [30]\n"
-             "Film \"rgb\" \"integer xresolution\" [1] \"integer yresolution\" [1]\n"
-             "WorldBegin\nAttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [%g %g %g]\n"
-             "Material \"diffuse\" \"rgb reflectance\" [0 0 0]\nTranslate 0 0 %g\n%s\nAttributeEnd\n"
-             "Material \"diffuse\" \"rgb reflectance\" [%g %g %g]\n"
-             "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" [-50 -50 0 50 -50 0 50 50 0 -50 50 0]\n",
-             L, L, L, h, shape, RHO, RHO, RHO);
-    struct drt_scene *s = load(text);
-    struct drt_image img;
-    render(s, (struct ropt){.effects = fx("area"), .spp = spp, .seed = 5}, &img);
-    *got = val(&img, 0, 0, 0);
-    *sig = sderr(&img, 0, 0, 0);
-    drt_image_free(&img);
-    drt_scene_destroy(s);
 }
 
 Test(effects, partial_sphere_and_cylinder_lamps)
