@@ -938,6 +938,15 @@ void drt_accel_surface_derivs(const struct drt_accel *a, const struct drt_ray *r
         du = m34_vector(m, du);
         dv = m34_vector(m, dv);
     }
+    if (g->kind == G_TRI && g->N) {
+        /* pbrt-v4's shading geometry of a mesh with normals: dp/du made
+         * perpendicular to ns, and ns x dp/du for dp/dv */
+        drt_vec3 ts = drt_cross(s->ns, du);
+        if (drt_dot(ts, ts) > 0) {
+            du = drt_cross(ts, s->ns);
+            dv = ts;
+        }
+    }
     /* Degenerate (no uv variation, a pole): any frame around the normal */
     if (drt_dot(drt_cross(du, dv), drt_cross(du, dv)) == 0) {
         struct drt_frame f = drt_frame_from_z(s->ng);

@@ -67,9 +67,10 @@ unsigned drt_accel_intersect16(const struct drt_accel *a, const struct drt_ray *
 /* Any hit with t in (tmin, tmax). Thread-safe. */
 bool drt_accel_occluded(const struct drt_accel *a, const struct drt_ray *r);
 /* The partial derivatives dp/du and dp/dv (world) at the hit h of ray r
- * whose surface is s, as pbrt-v4 computes them (triangles from their uvs,
- * or pbrt's default ones; spheres and disks analytically); an orthonormal
- * pair around ng where they are degenerate.  For bump and normal maps:
+ * whose surface is s, as pbrt-v4's shading geometry has them: triangles
+ * from their uvs (or pbrt's default ones), and on a mesh with normals dp/du
+ * made perpendicular to ns and ns x dp/du for dp/dv; spheres and disks
+ * analytically; an orthonormal pair around ng where they are degenerate.  For bump and normal maps:
  * not computed by drt_accel_surface, which every hit pays for. */
 void drt_accel_surface_derivs(const struct drt_accel *a, const struct drt_ray *r, const struct drt_isect *h,
                               const struct drt_surface *s, drt_vec3 *dpdu, drt_vec3 *dpdv);

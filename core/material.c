@@ -46,6 +46,14 @@ static drt_rgb tex_lookup(const struct drt_scene *scene, const struct drt_tex_rg
     return t->value;
 }
 
+/* A diffuse or coated-diffuse reflectance, clamped to [0, 1] as pbrt-v4
+ * does (a scale or mix texture can leave that range). */
+static drt_rgb reflectance(const struct drt_scene *scene, const struct drt_tex_rgb *t, drt_vec2 uv)
+{
+    drt_rgb c = tex_lookup(scene, t, uv);
+    return drt_rgb_make(drt_clampf(c.r, 0, 1), drt_clampf(c.g, 0, 1), drt_clampf(c.b, 0, 1));
+}
+
 /* A roughness: the material's, or channel 0 of its image texture at uv. */
 static float roughness(const struct drt_scene *scene, float value, int tex, drt_vec2 uv)
 {
@@ -103,7 +111,7 @@ drt_vec3 drt_material_shading_normal(const struct drt_scene *scene, const struct
 {
     const struct drt_texture *bump = map_of(scene, m->displacement_tex), *nmap = map_of(scene, m->normalmap_tex);
     drt_vec3 n;
-    if (bump) {
+    if (bump && !nmap) { /* pbrt-v4 takes the normal map when a material has both */
         /* pbrt-v4's BumpMap, with its fixed step (drt has no ray
          * differentials) and without the dn/du term: the surface displaced
          * by d along ns, differenced in u and in v. */
@@ -165,7 +173,7 @@ void drt_material_bsdf(const struct drt_scene *scene, const struct drt_material 
     switch (m->kind) {
     case DRT_MAT_DIFFUSE:
         a->kind = DRT_LOBE_DIFFUSE;
-        a->color = tex_lookup(scene, &m->reflectance, uv);
+        a->color = reflectance(scene, &m->reflectance, uv);
         out->nlobes = 1;
         break;
     case DRT_MAT_CONDUCTOR:
@@ -192,7 +200,8 @@ void drt_material_bsdf(const struct drt_scene *scene, const struct drt_material 
         b->color = drt_rgb_all(1);
         b->coat_eta = eta;
         b->coat_thickness = m->thickness;
-        b->coat_visits = m->coat_maxdepth > 0 ? (m->coat_maxdepth + 1) / 2 : 0;
+        /* a delta path leaves after at most maxdepth / 2 visits (pbrt's Sample_f) */
+        b->coat_visits = m->coat_maxdepth > 0 ? m->coat_maxdepth / 2 : 0;
         b->coat_maxdepth = m->coat_maxdepth;
         b->coat_ax = a->ax;
         b->coat_ay = a->ay;
@@ -220,7 +229,7 @@ void drt_material_bsdf(const struct drt_scene *scene, const struct drt_material 
         a->eta = m->eta > 0 ? m->eta : 1.5f;
         a->color = m->kind == DRT_MAT_PLASTIC ? m->specular : drt_rgb_all(1);
         b->kind = DRT_LOBE_DIFFUSE;
-        b->color = tex_lookup(scene, &m->reflectance, uv);
+        b->color = m->kind == DRT_MAT_COATED ? reflectance(scene, &m->reflectance, uv) : tex_lookup(scene, &m->reflectance, uv);
         if (m->kind == DRT_MAT_COATED) {
             b->coat_eta = a->eta;
             b->coat_thickness = m->thickness;
@@ -321,7 +330,7 @@ static double coat_rho_exact(float eta, float t)
  * (pure, so the cache never changes a result). */
 static float coat_rho(float eta, float t)
 {
-    enum { SLOTS = 4 };
+    enum { SLOTS = 16 };
     static _Thread_local struct {
         float eta, t, rho;
         bool set;
@@ -349,7 +358,7 @@ static float coat_rho(float eta, float t)
 static drt_rgb coat_base_scale(drt_rgb R, float eta, float t, int maxdepth)
 {
     float rho = coat_rho(eta, t);
-    int K = maxdepth > 0 ? (maxdepth + 1) / 2 : 0;
+    int K = maxdepth > 0 ? maxdepth / 2 + (maxdepth & 1) : 0; /* (maxdepth + 1) / 2 without overflow */
     float c[3] = {R.r, R.g, R.b};
     for (int i = 0; i < 3; i++) {
         float x = c[i] * rho;

@@ -2066,7 +2066,9 @@ static drt_status build_material(struct parser *P, const char *type, struct plis
                                  struct drt_material *m)
 {
     TRY(build_material_type(P, type, pl, loc, m));
-    if (m->kind == DRT_MAT_MIX || m->kind == DRT_MAT_INTERFACE)
+    /* A mix has no maps of its own (one that collapsed to one of its
+     * materials keeps that one's) */
+    if (strcmp(type, "mix") == 0 || m->kind == DRT_MAT_INTERFACE)
         return DRT_OK;
     return read_surface_maps(P, pl, m);
 }
@@ -2425,6 +2427,15 @@ static drt_status do_texture_spectrum(struct parser *P, const char *name, const 
         t.value = drt_rgb_all(0.5f);
         mark_all_used(pl);
     }
+    /* Lookups per hit, with shared operands counted each time they are
+     * looked up: a chain of mixes of the texture before doubles at every link. */
+    t.lookups = 1;
+    for (int k = 0; k < 2 && (t.kind == DRT_TEX_SCALE || t.kind == DRT_TEX_MIX); k++)
+        if (t.op[k].tex >= 0)
+            t.lookups += P->s->textures[t.op[k].tex].lookups;
+    if (t.lookups > DRT_TEX_MAX_LOOKUPS)
+        return errf(P, DRT_ERR_SCENE, loc, "texture \"%s\" would take %ld lookups per hit (more than %d) through its "
+                    "scale and mix operands", name, t.lookups, DRT_TEX_MAX_LOOKUPS);
     int prev = map_get(&P->spectrum_textures, name);
     if (prev >= 0)
         warnf(loc, "texture \"%s\" redefined (first defined at %d:%d); later uses see this one", name,
@@ -2536,6 +2547,10 @@ static drt_status attach_area_light(struct parser *P, int shape, struct drt_loc 
     const struct area_state *as = &P->gs.area;
     if (!as->on)
         return DRT_OK;
+    if (P->shape_alpha <= 0 && P->shape_alpha_tex < 0) {
+        warnf(loc, "an area light on a shape of alpha 0 emits nothing (as in pbrt-v4); it is dropped");
+        return DRT_OK;
+    }
     if (P->cur_object >= 0) {
         warnf(loc, "area lights are not supported inside ObjectBegin/ObjectEnd (as in pbrt-v4); "
                    "this shape does not emit");
@@ -2638,7 +2653,7 @@ static void quadric_at(const struct quadric *q, double u, double v, float *p, fl
 }
 
 /* A quadric as a grid of nu x nv cells of its (u, v), with pbrt's uvs and
- * its normals (inward under ReverseOrientation, as pbrt orients quadrics;
+ * its normals (inward under ReverseOrientation xor a mirroring transform, as pbrt orients quadrics;
  * drt's mesh geometry faces its vertex normals).  Cells that collapse at a
  * pole lose their degenerate triangle.  At 256 cells round a full circle
  * the surface is within 7.6e-5 of the radius from the true one. */
@@ -2655,7 +2670,9 @@ static drt_status add_quadric_mesh(struct parser *P, const struct quadric *q, in
         drt_mesh_free(&m);
         return nomem(P, loc);
     }
-    float sign = P->gs.reverse ? -1.0f : 1.0f;
+    /* pbrt flips a quadric's normal by ReverseOrientation xor a
+     * handedness-swapping transform (in object space) */
+    float sign = P->gs.reverse ^ drt_xform_swaps_handedness(&P->gs.ctm[0]) ? -1.0f : 1.0f;
     for (int j = 0; j <= nv; j++)
         for (int i = 0; i <= nu; i++) {
             size_t k = (size_t)j * (size_t)(nu + 1) + (size_t)i;
@@ -2688,8 +2705,8 @@ static drt_status add_quadric_mesh(struct parser *P, const struct quadric *q, in
     return add_mesh_shape(P, &m, loc);
 }
 
-/* Cells round phimax degrees: 256 for a full turn. */
-static int cells_round(double phimax_deg) { return (int)fmax(4, ceil(256 * phimax_deg / 360)); }
+/* Cells round phimax degrees (clamped to [0, 360]): 256 for a full turn. */
+static int cells_round(double phimax_deg) { return (int)fmax(4, ceil(256 * fmin(fmax(phimax_deg, 0), 360) / 360)); }
 
 /* trianglemesh, bilinearmesh and loopsubdiv from their parameters. */
 static drt_status mesh_from_params(struct parser *P, struct plist *pl, struct drt_loc loc,
@@ -2824,7 +2841,7 @@ static drt_status do_shape(struct parser *P, const char *type, struct plist *pl,
     P->shape_alpha = drt_clampf(alpha, 0, 1);
     P->shape_alpha_tex = tex;
     P->shape_alpha_loc = ap ? ap->loc : loc;
-    if (P->gs.area.on && (alpha < 1 || tex >= 0))
+    if (P->gs.area.on && ((alpha > 0 && alpha < 1) || tex >= 0))
         warnf(P->shape_alpha_loc, "Shape \"%s\": \"alpha\" does not mask an area light's emission in drt", type);
     drt_status st = do_shape_kind(P, type, pl, loc);
     P->shape_alpha = 1;
@@ -2855,7 +2872,7 @@ static drt_status do_shape_kind(struct parser *P, const char *type, struct plist
                 return DRT_OK;
             }
             int nv = (int)fmax(2, ceil(128 * (q.theta0 - q.theta1) / DRT_PI));
-            return add_quadric_mesh(P, &q, cells_round(phimax), nv, loc);
+            return add_quadric_mesh(P, &q, cells_round(q.phimax * 180 / DRT_PI), nv, loc);
         }
         int si;
         TRY(new_shape(P, DRT_SHAPE_SPHERE, loc, &si));
@@ -2877,12 +2894,12 @@ static drt_status do_shape_kind(struct parser *P, const char *type, struct plist
         TRY(check_quadric_range(P, r, h, loc, "disk"));
         if (phimax < 360) {
             /* pbrt-v4's partial disk, as a mesh */
-            struct quadric q = {Q_DISK, r, ri, h, 0, 0, 0, 0, fmax(0, phimax) * DRT_PI / 180};
+            struct quadric q = {Q_DISK, r, ri, h, 0, 0, 0, 0, fmax(0, fmin(360, phimax)) * DRT_PI / 180};
             if (!(q.phimax > 0) || !(r > ri)) {
                 warnf(loc, "the disk has no area; skipped");
                 return DRT_OK;
             }
-            return add_quadric_mesh(P, &q, cells_round(phimax), 1, loc);
+            return add_quadric_mesh(P, &q, cells_round(q.phimax * 180 / DRT_PI), 1, loc);
         }
         int si;
         TRY(new_shape(P, DRT_SHAPE_DISK, loc, &si));
@@ -2947,7 +2964,7 @@ static drt_status do_shape_kind(struct parser *P, const char *type, struct plist
             warnf(loc, "the cylinder has no area; skipped");
             return DRT_OK;
         }
-        return add_quadric_mesh(P, &q, cells_round(phimax), 1, loc);
+        return add_quadric_mesh(P, &q, cells_round(q.phimax * 180 / DRT_PI), 1, loc);
     }
     if (strcmp(type, "cone") == 0 ||
         strcmp(type, "paraboloid") == 0 || strcmp(type, "hyperboloid") == 0 ||

@@ -84,6 +84,8 @@ struct drt_integrator_desc {
 /* A texture: a constant, a checkerboard of two colours in (u,v), or an image. */
 enum drt_texture_kind { DRT_TEX_CONSTANT, DRT_TEX_CHECKERBOARD, DRT_TEX_IMAGEMAP, DRT_TEX_SCALE, DRT_TEX_MIX };
 enum drt_tex_wrap { DRT_WRAP_REPEAT, DRT_WRAP_BLACK, DRT_WRAP_CLAMP };
+#define DRT_TEX_MAX_LOOKUPS 4096
+
 /* A colour parameter that may come from a texture: tex < 0 means `value`. */
 struct drt_tex_rgb {
     drt_rgb value;
@@ -105,6 +107,7 @@ struct drt_texture {
     struct drt_tex_rgb op[2];
     float amount;
     int factor_tex;
+    long lookups;         /* texture lookups per evaluation, operands included; at most DRT_TEX_MAX_LOOKUPS */
     char filename[1024];  /* resolved relative to the including file */
     char encoding[32];    /* of 8/16-bit images: "sRGB", "linear" or "gamma G" */
     float scale;

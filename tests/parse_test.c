@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "../core/log.h"
+#include "../core/material.h"
 #include "../core/mesh.h"
 #include "../core/scene.h"
 #include "../core/spectrum.h"
@@ -1502,5 +1503,65 @@ Test(parse, locations_are_owned_by_the_scene)
     cr_assert_str_eq(s->shapes[2].loc.file, "tests/data/v4_scene.pbrt");
     cr_assert_str_eq(s->path, "tests/data/v4_scene.pbrt");
     cr_assert_str_eq(s->materials[0].loc.file, "");
+    drt_scene_destroy(s);
+}
+
+Test(parse, hostile_quadric_texture_and_layer_parameters)
+{
+    /* phimax is clamped to 360 (pbrt), so a huge one costs a full turn */
+    struct drt_scene *s = ok("WorldBegin\nShape \"cylinder\" \"float phimax\" 1e30\n"
+                             "Shape \"sphere\" \"float zmin\" -0.5 \"float phimax\" 1e9\n");
+    cr_assert_eq(s->nshapes, 2);
+    cr_assert_eq(s->shapes[0].nverts, 257 * 2);
+    drt_scene_destroy(s);
+
+    /* Under a mirroring transform a meshed quadric's normals point inward,
+     * as pbrt flips quadrics by ReverseOrientation xor handedness */
+    s = ok("WorldBegin\nAttributeBegin\nScale -1 1 1\nShape \"sphere\" \"float zmax\" 0.9\nAttributeEnd\n"
+           "Shape \"sphere\" \"float zmax\" 0.9\n");
+    for (int k = 0; k < 2; k++) {
+        const struct drt_shape *sh = &s->shapes[k];
+        for (uint32_t v = 0; v < sh->nverts; v += 97) {
+            const float *p = sh->P + 3 * v, *n = sh->N + 3 * v;
+            float d = p[0] * n[0] + p[1] * n[1] + p[2] * n[2];
+            cr_assert(k == 0 ? d < 0 : d > 0, "shape %d vertex %u: n.p = %g", k, v, (double)d);
+        }
+    }
+    drt_scene_destroy(s);
+
+    /* A mix that collapses to one material keeps that one's maps */
+    s = ok("WorldBegin\nMakeNamedMaterial \"a\" \"string type\" \"diffuse\"\n"
+           "MakeNamedMaterial \"b\" \"string type\" \"diffuse\" \"string normalmap\" \"tests/data/bad/image_as_scene.png\"\n"
+           "Material \"mix\" \"string materials\" [\"a\" \"b\"] \"float amount\" 1\n");
+    cr_assert_eq(s->materials[3].kind, DRT_MAT_DIFFUSE);
+    cr_assert_eq(s->materials[3].normalmap_tex, s->materials[2].normalmap_tex);
+    cr_assert(s->materials[3].normalmap_tex >= 0);
+    drt_scene_destroy(s);
+
+    /* Each mix of the texture before doubles the lookups: refused past 4096 */
+    char text[4096];
+    int n = snprintf(text, sizeof text, "WorldBegin\nTexture \"t0\" \"spectrum\" \"constant\" \"rgb value\" [0.5 0.5 0.5]\n");
+    for (int i = 1; i <= 12; i++)
+        n += snprintf(text + n, sizeof text - (size_t)n,
+                      "Texture \"t%d\" \"spectrum\" \"mix\" \"texture tex1\" \"t%d\" \"texture tex2\" \"t%d\"\n", i, i - 1,
+                      i - 1);
+    struct drt_diag d = fails(text, DRT_ERR_SCENE, 14, 1);
+    cr_assert(strstr(d.msg, "lookups"), "%s", d.msg);
+
+    /* maxdepth at INT_MAX: no overflow, a finite coat */
+    s = ok("WorldBegin\nMaterial \"coateddiffuse\" \"integer maxdepth\" 2147483647\n"
+           "Material \"coatedconductor\" \"integer maxdepth\" 2147483647 \"float conductor.roughness\" 0.1\n");
+    struct drt_bsdf b;
+    drt_material_bsdf(s, &s->materials[1], drt_v3(0, 0, 1), drt_v3(0, 0, 1), drt_v2(0, 0), &b);
+    cr_assert(isfinite(b.lobe[1].coat_scale.g) && b.lobe[1].coat_scale.g > 0);
+    drt_material_bsdf(s, &s->materials[2], drt_v3(0, 0, 1), drt_v3(0, 0, 1), drt_v2(0, 0), &b);
+    drt_rgb f = drt_lobe_f(&b.lobe[1], drt_v3(0.3f, 0, 0.9539392f), drt_v3(-0.3f, 0, 0.9539392f));
+    cr_assert(isfinite(f.g) && f.g > 0);
+    drt_scene_destroy(s);
+
+    /* An area light on an invisible shape is dropped, as pbrt's emits nothing */
+    s = ok("WorldBegin\nAreaLightSource \"diffuse\" \"rgb L\" [1 1 1]\nShape \"sphere\" \"float alpha\" 0\n");
+    cr_assert_eq(s->narea_lights, 0);
+    cr_assert(strstr(warnings, "emits nothing"), "%s", warnings);
     drt_scene_destroy(s);
 }
