@@ -39,6 +39,8 @@ static uint64_t hash_dirs(drt_vec3 a, drt_vec3 b)
 
 static inline float power_heuristic(float a, float b)
 {
+    if (isinf(a * a))
+        return 1;
     float a2 = a * a, b2 = b * b;
     return a2 + b2 > 0 ? a2 / (a2 + b2) : 0;
 }
@@ -198,7 +200,8 @@ bool drt_layered_walks(const struct drt_lobe *l)
 {
     if (l->coat_eta <= 0)
         return false;
-    bool rough_coat = l->coat_ax >= DRT_SMOOTH_ALPHA || l->coat_ay >= DRT_SMOOTH_ALPHA;
+    /* an interface of IOR 1 is no interface: smooth, as pbrt's */
+    bool rough_coat = l->coat_eta != 1 && (l->coat_ax >= DRT_SMOOTH_ALPHA || l->coat_ay >= DRT_SMOOTH_ALPHA);
     if (l->kind == DRT_LOBE_DIFFUSE)
         return rough_coat;
     if (l->kind == DRT_LOBE_CONDUCTOR)
@@ -215,7 +218,7 @@ drt_rgb drt_layered_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi)
     if (wo.z == 0 || wi.z <= 0 || l->coat_maxdepth <= 0)
         return drt_rgb_all(0); /* an opaque base transmits nothing */
     struct iface top = {l->coat_eta, fmaxf(l->coat_ax, 1e-4f), fmaxf(l->coat_ay, 1e-4f),
-                        l->coat_ax < DRT_SMOOTH_ALPHA && l->coat_ay < DRT_SMOOTH_ALPHA};
+                        l->coat_eta == 1 || (l->coat_ax < DRT_SMOOTH_ALPHA && l->coat_ay < DRT_SMOOTH_ALPHA)};
     struct base bot = {*l, l->kind == DRT_LOBE_DIFFUSE, false};
     bot.bare.coat_eta = 0;
     bot.bare.specular = false;
@@ -247,7 +250,7 @@ drt_rgb drt_layered_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi)
         struct sample bs;
         if (at_top) {
             /* Back down off the interface */
-            if (!iface_sample(&top, drt_neg(w), rnd(&r), rnd(&r), rnd(&r), true, REFLECT, &bs))
+            if (!iface_sample(&top, drt_neg(w), rnd(&r), rnd(&r), rnd(&r), true, REFLECT, &bs) || drt_rgb_is_black(bs.f))
                 break;
             beta = drt_rgb_mul(beta, drt_rgb_scale(bs.f, fabsf(bs.wi.z) / bs.pdf));
             w = bs.wi;

@@ -94,8 +94,8 @@ static bool scatter(const void *state, const float *u, const struct drt_lobe *l,
         float ax = fmaxf(l->ax, l->coat_ax), ay = fmaxf(l->ay, l->coat_ay);
         drt_vec3 wm = sample_wm(ui, ax, ay, u);
         drt_vec3 uo = drt_reflect(ui, wm), wi;
-        if (uo.z <= 0 || !drt_coat_outside(uo, l->coat_eta, &wi))
-            return false;
+        if (ui.z <= 0 || uo.z <= 0 || !drt_coat_outside(uo, l->coat_eta, &wi))
+            return false; /* (ui.z is 0 past the critical angle of a coat of IOR below 1) */
         out->pdf = coat_proposal_pdf(l, ui, wm) * wi.z / (l->coat_eta * l->coat_eta * uo.z);
         out->wi = flip ? drt_neg(wi) : wi;
         return true;
@@ -123,6 +123,8 @@ static float scatter_pdf(const void *state, const struct drt_lobe *l, drt_vec3 w
             return 0;
         if (l->kind == DRT_LOBE_CONDUCTOR && l->coat_eta > 0) {
             drt_vec3 ui = drt_coat_inside(wo, l->coat_eta), uo = drt_coat_inside(wi, l->coat_eta);
+            if (ui.z == 0 || uo.z == 0)
+                return 0;
             drt_vec3 wm = drt_normalize(drt_add(ui, uo));
             if (wm.z < 0)
                 wm = drt_neg(wm);
