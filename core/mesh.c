@@ -706,3 +706,228 @@ drt_status drt_mesh_load(const char *path, struct drt_mesh *out, uint32_t *ndrop
     }
     return DRT_OK;
 }
+
+/* ---- Loop subdivision (pbrt's loopsubdiv) ---- */
+
+/* An edge of a triangle: its endpoints (lo < hi), the face's third vertex. */
+struct sd_edge {
+    uint32_t lo, hi, opp;
+};
+
+static int sd_edge_cmp(const void *pa, const void *pb)
+{
+    const struct sd_edge *a = pa, *b = pb;
+    if (a->lo != b->lo)
+        return a->lo < b->lo ? -1 : 1;
+    if (a->hi != b->hi)
+        return a->hi < b->hi ? -1 : 1;
+    return 0;
+}
+
+/* One level: the even (old) vertices moved by Loop's rules, one odd vertex
+ * per edge, each triangle into four.  Edges with one face, or more than
+ * two, are boundaries (creases), which follow the cubic B-spline rules.
+ * With `limit`, the even vertices go to their limit positions instead. */
+static drt_status sd_level(const float *P, uint32_t nv, const uint32_t *idx, uint32_t nt, bool limit, float **P_out,
+                           uint32_t *nv_out, uint32_t **idx_out)
+{
+    size_t ne3 = 3 * (size_t)nt;
+    struct sd_edge *e = malloc(ne3 * sizeof *e);
+    uint32_t *edge_of = malloc(ne3 * sizeof *edge_of); /* face corner -> unique edge */
+    double *sum = calloc((size_t)nv * 3, sizeof *sum), *bsum = calloc((size_t)nv * 3, sizeof *bsum);
+    uint32_t *val = calloc(nv, sizeof *val), *bval = calloc(nv, sizeof *bval);
+    float *Q = NULL;
+    uint32_t *T = NULL;
+    drt_status st = DRT_ERR_NOMEM;
+    if (!e || !edge_of || !sum || !bsum || !val || !bval)
+        goto done;
+    for (uint32_t t = 0; t < nt; t++)
+        for (int k = 0; k < 3; k++) {
+            uint32_t a = idx[3 * t + k], b = idx[3 * t + (k + 1) % 3], c = idx[3 * t + (k + 2) % 3];
+            e[3 * (size_t)t + k] = (struct sd_edge){a < b ? a : b, a < b ? b : a, c};
+        }
+    /* Sort a copy to find the unique edges and their face counts */
+    struct sd_edge *s = malloc(ne3 * sizeof *s);
+    if (!s)
+        goto done;
+    memcpy(s, e, ne3 * sizeof *s);
+    qsort(s, ne3, sizeof *s, sd_edge_cmp);
+    size_t nu = 0;
+    uint32_t *first = malloc((ne3 + 1) * sizeof *first); /* start of unique edge u in s */
+    if (!first) {
+        free(s);
+        goto done;
+    }
+    for (size_t i = 0; i < ne3; i++)
+        if (i == 0 || sd_edge_cmp(&s[i - 1], &s[i]) != 0)
+            first[nu++] = (uint32_t)i;
+    first[nu] = (uint32_t)ne3;
+    if ((uint64_t)nv + nu > UINT32_MAX || 4 * (uint64_t)nt > UINT32_MAX / 3) {
+        free(s);
+        free(first);
+        goto done;
+    }
+    for (size_t c = 0; c < ne3 && !limit; c++) {
+        struct sd_edge *x = bsearch(&e[c], s, ne3, sizeof *s, sd_edge_cmp);
+        /* bsearch finds some entry of the run; step back to the run's start */
+        size_t i = (size_t)(x - s);
+        while (i > 0 && sd_edge_cmp(&s[i - 1], &s[i]) == 0)
+            i--;
+        size_t lo = 0, hi = nu;
+        while (hi - lo > 1) {
+            size_t mid = (lo + hi) / 2;
+            if (first[mid] <= i)
+                lo = mid;
+            else
+                hi = mid;
+        }
+        edge_of[c] = (uint32_t)lo;
+    }
+    /* Neighbour sums: every unique edge once per endpoint */
+    for (size_t u = 0; u < nu; u++) {
+        const struct sd_edge *x = &s[first[u]];
+        bool boundary = first[u + 1] - first[u] != 2;
+        for (int k = 0; k < 2; k++) {
+            uint32_t v = k ? x->hi : x->lo, w = k ? x->lo : x->hi;
+            for (int j = 0; j < 3; j++)
+                sum[3 * (size_t)v + j] += P[3 * (size_t)w + j];
+            val[v]++;
+            if (boundary) {
+                for (int j = 0; j < 3; j++)
+                    bsum[3 * (size_t)v + j] += P[3 * (size_t)w + j];
+                bval[v]++;
+            }
+        }
+    }
+    /* the limit pass moves the old vertices only */
+    uint32_t nq = limit ? nv : nv + (uint32_t)nu;
+    Q = malloc((size_t)nq * 3 * sizeof *Q);
+    T = limit ? NULL : malloc(12 * (size_t)nt * sizeof *T);
+    if (!Q || (!limit && !T)) {
+        free(s);
+        free(first);
+        goto done;
+    }
+    for (uint32_t v = 0; v < nv; v++) {
+        const float *p = P + 3 * (size_t)v;
+        double w_self, w_nb;
+        const double *nb;
+        if (bval[v] == 2) {
+            /* a boundary curve: 3/4 v + 1/8 each neighbour (limit 3/5, 1/5) */
+            w_self = limit ? 0.6 : 0.75;
+            w_nb = limit ? 0.2 : 0.125;
+            nb = bsum + 3 * (size_t)v;
+        } else if (bval[v] > 0 || val[v] < 2) {
+            w_self = 1, w_nb = 0, nb = sum + 3 * (size_t)v; /* a corner or a non-manifold vertex stays */
+        } else {
+            double n = val[v], beta = val[v] == 3 ? 3.0 / 16 : 3.0 / (8 * n);
+            if (limit) {
+                double gamma = 1 / (n + 3 / (8 * beta));
+                w_self = 1 - n * gamma, w_nb = gamma;
+            } else {
+                w_self = 1 - n * beta, w_nb = beta;
+            }
+            nb = sum + 3 * (size_t)v;
+        }
+        for (int j = 0; j < 3; j++)
+            Q[3 * (size_t)v + j] = (float)(w_self * p[j] + w_nb * nb[j]);
+    }
+    for (size_t u = 0; u < nu && !limit; u++) {
+        size_t n = first[u + 1] - first[u];
+        const struct sd_edge *x = &s[first[u]];
+        float *q = Q + 3 * ((size_t)nv + u);
+        for (int j = 0; j < 3; j++) {
+            double a = P[3 * (size_t)x->lo + j], b = P[3 * (size_t)x->hi + j];
+            if (n == 2)
+                q[j] = (float)(0.375 * (a + b) + 0.125 * (P[3 * (size_t)x[0].opp + j] + P[3 * (size_t)x[1].opp + j]));
+            else
+                q[j] = (float)(0.5 * (a + b));
+        }
+    }
+    for (uint32_t t = 0; t < nt && !limit; t++) {
+        uint32_t a = idx[3 * t], b = idx[3 * t + 1], c = idx[3 * t + 2];
+        uint32_t ab = nv + edge_of[3 * (size_t)t], bc = nv + edge_of[3 * (size_t)t + 1], ca = nv + edge_of[3 * (size_t)t + 2];
+        uint32_t quad[12] = {a, ab, ca, b, bc, ab, c, ca, bc, ab, bc, ca};
+        memcpy(T + 12 * (size_t)t, quad, sizeof quad);
+    }
+    free(s);
+    free(first);
+    *P_out = Q;
+    *nv_out = nq;
+    *idx_out = T;
+    Q = NULL;
+    T = NULL;
+    st = DRT_OK;
+done:
+    free(e);
+    free(edge_of);
+    free(sum);
+    free(bsum);
+    free(val);
+    free(bval);
+    free(Q);
+    free(T);
+    return st;
+}
+
+/* Smooth vertex normals: the area-weighted normals of the faces around. */
+static drt_status sd_normals(struct drt_mesh *m)
+{
+    float *N = calloc((size_t)m->nverts * 3, sizeof *N);
+    if (!N)
+        return DRT_ERR_NOMEM;
+    for (uint32_t t = 0; t < m->ntris; t++) {
+        const uint32_t *i = m->indices + 3 * (size_t)t;
+        const float *a = m->P + 3 * (size_t)i[0], *b = m->P + 3 * (size_t)i[1], *c = m->P + 3 * (size_t)i[2];
+        float u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+        float n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+        for (int k = 0; k < 3; k++)
+            for (int j = 0; j < 3; j++)
+                N[3 * (size_t)i[k] + j] += n[j];
+    }
+    for (uint32_t v = 0; v < m->nverts; v++) {
+        float *n = N + 3 * (size_t)v;
+        float l = sqrtf(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        if (l > 0)
+            for (int j = 0; j < 3; j++)
+                n[j] /= l;
+    }
+    free(m->N);
+    m->N = N;
+    return DRT_OK;
+}
+
+drt_status drt_mesh_loop_subdivide(struct drt_mesh *m, int levels)
+{
+    if (levels < 0)
+        levels = 0;
+    /* refuse before any work: ntris * 4^levels */
+    uint64_t count = m->ntris;
+    for (int l = 0; l < levels; l++)
+        if ((count *= 4) > DRT_MESH_SUBDIVIDE_MAX_TRIS)
+            return DRT_ERR_USAGE;
+    for (int l = 0; l <= levels; l++) {
+        /* the last pass moves the vertices to the limit surface and is not split */
+        bool limit = l == levels;
+        float *Q;
+        uint32_t nq, *T;
+        drt_status st = sd_level(m->P, m->nverts, m->indices, m->ntris, limit, &Q, &nq, &T);
+        if (st != DRT_OK)
+            return st;
+        if (limit) {
+            /* keep the topology, take the limit positions of the old vertices */
+            memcpy(m->P, Q, (size_t)m->nverts * 3 * sizeof *Q);
+            free(Q);
+            break;
+        }
+        free(m->P);
+        free(m->indices);
+        free(m->uv);
+        m->uv = NULL;
+        m->P = Q;
+        m->nverts = nq;
+        m->indices = T;
+        m->ntris *= 4;
+    }
+    return sd_normals(m);
+}

@@ -56,4 +56,15 @@ drt_status drt_mesh_check(struct drt_mesh *m, uint32_t *ndropped, char *msg, siz
 
 void drt_mesh_free(struct drt_mesh *m); /* accepts NULL; zeroes *m */
 
+/* pbrt's loopsubdiv: `levels` rounds of Loop subdivision (Loop 1987: each
+ * triangle into four, even vertices by the valence rule beta = 3/16 or
+ * 3/(8n), odd ones 3/8 + 3/8 + 1/8 + 1/8; boundary and non-manifold edges
+ * as creases with the cubic B-spline rules), then every vertex moved to its
+ * limit position, and smooth vertex normals.  uvs are dropped (pbrt's
+ * loopsubdiv has none).  DRT_ERR_USAGE when the result would exceed
+ * DRT_MESH_SUBDIVIDE_MAX_TRIS triangles, DRT_ERR_NOMEM when out of memory;
+ * the mesh is valid either way. */
+#define DRT_MESH_SUBDIVIDE_MAX_TRIS (1u << 20)
+drt_status drt_mesh_loop_subdivide(struct drt_mesh *m, int levels);
+
 #endif

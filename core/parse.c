@@ -2911,19 +2911,28 @@ static drt_status do_shape_kind(struct parser *P, const char *type, struct plist
     if (strcmp(type, "trianglemesh") == 0 || strcmp(type, "bilinearmesh") == 0 ||
         strcmp(type, "loopsubdiv") == 0) {
         struct drt_mesh m;
+        int levels = 0;
         if (type[0] == 'l') {
-            int levels;
             bool given;
             TRY(p_int(P, pl, "levels", 3, &levels, &given));
             if (!given)
                 TRY(p_int(P, pl, "nlevels", 3, &levels, NULL)); /* pbrt-v3 */
-            warnf(loc, "loopsubdiv is rendered as its control mesh (no subdivision)");
         }
         TRY(mesh_from_params(P, pl, loc, type, &m));
         if (m.ntris == 0) {
             warnf(loc, "Shape \"%s\" has only degenerate triangles; skipped", type);
             drt_mesh_free(&m);
             return DRT_OK;
+        }
+        if (type[0] == 'l') {
+            drt_status st = drt_mesh_loop_subdivide(&m, levels);
+            if (st != DRT_OK) {
+                drt_mesh_free(&m);
+                if (st == DRT_ERR_USAGE)
+                    return errf(P, DRT_ERR_SCENE, loc, "loopsubdiv: %d levels would make more than %u triangles",
+                                levels, DRT_MESH_SUBDIVIDE_MAX_TRIS);
+                return nomem(P, loc);
+            }
         }
         return add_mesh_shape(P, &m, loc);
     }

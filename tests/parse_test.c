@@ -1238,7 +1238,6 @@ Test(parse, unsupported_shapes_warn)
     cr_assert_eq(s->nshapes, 3);
     cr_assert(strstr(warnings, "\"curve\" is not supported"), "%s", warnings);
     cr_assert(!strstr(warnings, "cylinder"), "%s", warnings);
-    cr_assert(strstr(warnings, "control mesh"), "%s", warnings);
     const struct drt_shape *cyl = &s->shapes[0], *cap = &s->shapes[1];
     cr_assert_eq(cyl->kind, DRT_SHAPE_MESH);
     cr_assert_eq(cyl->nverts, 257 * 2);
@@ -1564,4 +1563,60 @@ Test(parse, hostile_quadric_texture_and_layer_parameters)
     cr_assert_eq(s->narea_lights, 0);
     cr_assert(strstr(warnings, "emits nothing"), "%s", warnings);
     drt_scene_destroy(s);
+}
+
+/* An octahedron with vertices on the axes at distance 1. */
+static void octahedron(struct drt_mesh *m)
+{
+    static const float P[18] = {1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1};
+    static const uint32_t I[24] = {0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4, 2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5};
+    memset(m, 0, sizeof *m);
+    m->nverts = 6;
+    m->ntris = 8;
+    m->P = malloc(sizeof P);
+    m->indices = malloc(sizeof I);
+    cr_assert(m->P && m->indices);
+    memcpy(m->P, P, sizeof P);
+    memcpy(m->indices, I, sizeof I);
+}
+
+Test(parse, loop_subdivision_reaches_the_limit_surface)
+{
+    /* Loop's limit point of a vertex does not change with subdivision: on
+     * the octahedron (valence 4: beta = 3/32, gamma = 1/(4 + 3/(8 beta)) =
+     * 1/8) vertex (1,0,0) goes to (1 - 4 gamma) (1,0,0) + gamma * 0 =
+     * (0.5, 0, 0) after 0, 1, 2 or 3 levels.  Counts: 8 * 4^L triangles and
+     * V + E vertices per level (6, 18, 66, 258). */
+    const uint32_t nv[4] = {6, 18, 66, 258};
+    for (int L = 0; L <= 3; L++) {
+        struct drt_mesh m;
+        octahedron(&m);
+        cr_assert_eq(drt_mesh_loop_subdivide(&m, L), DRT_OK);
+        cr_assert_eq(m.ntris, 8u << (2 * L));
+        cr_assert_eq(m.nverts, nv[L]);
+        cr_assert_float_eq(m.P[0], 0.5f, 1e-6f, "level %d: x %g", L, (double)m.P[0]);
+        cr_assert_float_eq(m.P[1], 0, 1e-6f);
+        cr_assert_float_eq(m.P[2], 0, 1e-6f);
+        /* every limit point inside the octahedron, normals outward and unit */
+        for (uint32_t v = 0; v < m.nverts; v++) {
+            const float *p = m.P + 3 * v, *n = m.N + 3 * v;
+            cr_assert(fabsf(p[0]) + fabsf(p[1]) + fabsf(p[2]) <= 1 + 1e-6f);
+            cr_assert(p[0] * n[0] + p[1] * n[1] + p[2] * n[2] > 0);
+            cr_assert_float_eq(n[0] * n[0] + n[1] * n[1] + n[2] * n[2], 1, 1e-5f);
+        }
+        drt_mesh_free(&m);
+    }
+    /* Through the parser, and a flat mesh with a boundary stays flat */
+    struct drt_scene *s = ok("WorldBegin\nShape \"loopsubdiv\" \"integer levels\" 2 \"point3 P\" [0 0 0 1 0 0 1 1 0 0 1 0]"
+                             " \"integer indices\" [0 1 2 0 2 3]\n");
+    cr_assert_eq(s->shapes[0].ntris, 32u);
+    for (uint32_t v = 0; v < s->shapes[0].nverts; v++) {
+        const float *p = s->shapes[0].P + 3 * v;
+        cr_assert(p[2] == 0 && p[0] >= 0 && p[0] <= 1 && p[1] >= 0 && p[1] <= 1);
+    }
+    cr_assert(!strstr(warnings, "control mesh"), "%s", warnings);
+    drt_scene_destroy(s);
+    fails("WorldBegin\nShape \"loopsubdiv\" \"integer levels\" 40 \"point3 P\" [0 0 0 1 0 0 1 1 0]"
+          " \"integer indices\" [0 1 2]\n",
+          DRT_ERR_SCENE, 2, 1);
 }
