@@ -767,22 +767,18 @@ static drt_status sd_level(const float *P, uint32_t nv, const uint32_t *idx, uin
         free(first);
         goto done;
     }
-    for (size_t c = 0; c < ne3 && !limit; c++) {
-        struct sd_edge *x = bsearch(&e[c], s, ne3, sizeof *s, sd_edge_cmp);
-        /* bsearch finds some entry of the run; step back to the run's start */
-        size_t i = (size_t)(x - s);
-        while (i > 0 && sd_edge_cmp(&s[i - 1], &s[i]) == 0)
-            i--;
-        size_t lo = 0, hi = nu;
-        while (hi - lo > 1) {
-            size_t mid = (lo + hi) / 2;
-            if (first[mid] <= i)
-                lo = mid;
-            else
-                hi = mid;
-        }
-        edge_of[c] = (uint32_t)lo;
+    /* The unique edges in order (their first entries), to look corners up in */
+    struct sd_edge *uniq = limit ? NULL : malloc((nu ? nu : 1) * sizeof *uniq);
+    if (!limit && !uniq) {
+        free(s);
+        free(first);
+        goto done;
     }
+    for (size_t u = 0; u < nu && !limit; u++)
+        uniq[u] = s[first[u]];
+    for (size_t c = 0; c < ne3 && !limit; c++)
+        edge_of[c] = (uint32_t)((struct sd_edge *)bsearch(&e[c], uniq, nu, sizeof *uniq, sd_edge_cmp) - uniq);
+    free(uniq);
     /* Neighbour sums: every unique edge once per endpoint */
     for (size_t u = 0; u < nu; u++) {
         const struct sd_edge *x = &s[first[u]];
