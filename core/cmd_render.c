@@ -161,6 +161,14 @@ int drt_cmd_render(int argc, char **argv)
     bool half = false, quiet = false;
     struct drt_render_opts o;
     drt_render_opts_default(&o);
+    /* From the start: a SIGINT during the scene's load is honoured when the
+     * render begins (and one from a shell that ignores it in background
+     * jobs is not lost to SIG_IGN while the scene loads) */
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         int iv;
@@ -311,11 +319,6 @@ int drt_cmd_render(int argc, char **argv)
         o.checkpoint_every = 60;
     o.settings_hash = settings_hash(scene_path, &o);
     o.stop = &g_stop;
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
 
     /* Colour processor first: a bad --display fails before the render.
      * Only rank 0 writes, so only rank 0 needs one. */

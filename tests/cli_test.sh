@@ -116,9 +116,13 @@ same_pixels "$T/full.exr" "$T/int.exr" && ok || bad "SIGINT and resume differs f
 # limit, 30 s, is a hang detector, not a speed measurement.
 sed 's/"integer xresolution" 240 "integer yresolution" 180/"integer xresolution" 16 "integer yresolution" 16/' \
     "$T/slow.pbrt" >"$T/tiny.pbrt"
-"$DRT" render "$T/tiny.pbrt" -o "$T/huge.exr" --spp 4194304 --threads 1 --quiet 2>"$T/hugeerr" &
+# The signal is sent once the render runs (its first checkpoint is written):
+# a background job of a non-interactive shell starts with SIGINT ignored, so
+# one sent before drt installs its handler would be lost on a loaded machine.
+"$DRT" render "$T/tiny.pbrt" -o "$T/huge.exr" --spp 4194304 --threads 1 --quiet \
+    --checkpoint "$T/huge.ckpt" --checkpoint-every 0.1 2>"$T/hugeerr" &
 pid=$!
-sleep 1
+for _ in $(seq 300); do [ -s "$T/huge.ckpt" ] && break; sleep 0.1; done
 kill -INT "$pid"
 t0=$(date +%s)
 for _ in $(seq 300); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
