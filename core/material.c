@@ -176,6 +176,17 @@ void drt_material_bsdf(const struct drt_scene *scene, const struct drt_material 
         a->color = reflectance(scene, &m->reflectance, uv);
         out->nlobes = 1;
         break;
+    case DRT_MAT_DIFFUSE_TRANSMISSION: {
+        /* pbrt-v4: R/pi on the side of wo, T/pi through, each clamp(scale x, 0, 1) */
+        drt_rgb r = drt_rgb_scale(tex_lookup(scene, &m->reflectance, uv), m->diffuse_scale);
+        drt_rgb t = drt_rgb_scale(m->transmittance, m->diffuse_scale);
+        a->kind = b->kind = DRT_LOBE_DIFFUSE;
+        a->color = drt_rgb_make(drt_clampf(r.r, 0, 1), drt_clampf(r.g, 0, 1), drt_clampf(r.b, 0, 1));
+        b->color = drt_rgb_make(drt_clampf(t.r, 0, 1), drt_clampf(t.g, 0, 1), drt_clampf(t.b, 0, 1));
+        b->transmit = true;
+        out->nlobes = 2;
+        break;
+    }
     case DRT_MAT_CONDUCTOR:
         a->kind = DRT_LOBE_CONDUCTOR;
         set_alpha(a, m, scene, uv);
@@ -440,6 +451,8 @@ drt_rgb drt_lobe_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi)
         return drt_rgb_all(0);
     switch (l->kind) {
     case DRT_LOBE_DIFFUSE: {
+        if (l->transmit)
+            return wo.z * wi.z < 0 ? drt_rgb_scale(l->color, DRT_INV_PI) : drt_rgb_all(0);
         if (wo.z * wi.z <= 0)
             return drt_rgb_all(0);
         if (l->coat_eta > 0 && drt_layered_walks(l))
@@ -524,7 +537,8 @@ drt_rgb drt_lobe_ambient(const struct drt_lobe *l, drt_vec3 wo, drt_rgb L)
 {
     if (l->kind != DRT_LOBE_DIFFUSE)
         return drt_rgb_all(0);
-    /* Unshadowed irradiance pi L over the hemisphere times R/pi. */
-    drt_rgb f = drt_lobe_f(l, wo, drt_v3(0, 0, copysignf(1, wo.z)));
+    /* Unshadowed irradiance pi L over the hemisphere (the far one for a
+     * transmitting lobe) times R/pi. */
+    drt_rgb f = drt_lobe_f(l, wo, drt_v3(0, 0, copysignf(1, l->transmit ? -wo.z : wo.z)));
     return drt_rgb_mul(drt_rgb_scale(f, DRT_PI), L);
 }

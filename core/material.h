@@ -39,6 +39,7 @@ struct drt_lobe {
     int coat_maxdepth;    /* ... under a coat: pbrt's maxdepth, for the walk of core/layered.c */
     float coat_ax, coat_ay; /* ... under a coat: the interface's GGX alphas (smooth below DRT_SMOOTH_ALPHA) */
     float exponent;       /* PHONG cosine power */
+    bool transmit;        /* DIFFUSE: color/pi between opposite sides instead (diffusetransmission) */
 };
 
 #define DRT_MAX_LOBES 2

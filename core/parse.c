@@ -1968,6 +1968,7 @@ static void material_defaults(struct drt_material *m, enum drt_material_kind kin
     m->coat_maxdepth = 10;
     m->albedo = drt_rgb_all(0);
     m->exponent = 32;
+    m->diffuse_scale = 1;
     m->loc = loc;
 }
 
@@ -2214,8 +2215,16 @@ static drt_status build_material_type(struct parser *P, const char *type, struct
         return DRT_OK;
     }
     if (strcmp(type, "diffusetransmission") == 0) {
-        warnf(loc, "diffusetransmission is rendered as diffuse (no transmission)");
-        return read_reflectance(P, pl, "reflectance", 0.25f, m);
+        /* pbrt-v4: both clamped to [0, 1] after "scale" (1) */
+        float scale;
+        m->kind = DRT_MAT_DIFFUSE_TRANSMISSION;
+        TRY(read_reflectance(P, pl, "reflectance", 0.25f, m));
+        TRY(p_color(P, pl, "transmittance", U_REFLECT, drt_rgb_all(0.25f), false, &m->transmittance, NULL, NULL));
+        TRY(p_float_tex(P, pl, "scale", 1, &scale, NULL));
+        if (!(scale >= 0) || !isfinite(scale))
+            return errf(P, DRT_ERR_SCENE, loc, "diffusetransmission: \"scale\" must be finite and not negative");
+        m->diffuse_scale = scale;
+        return DRT_OK;
     }
     if (strcmp(type, "measured") == 0 || strcmp(type, "fourier") == 0) {
         warnf(loc, "%s materials are not supported; rendered as diffuse 0.5", type);

@@ -132,6 +132,7 @@ enum drt_material_kind {
     DRT_MAT_PHONG,      /* drt's classic Phong lobe for teaching (Cook 1984) */
     DRT_MAT_INTERFACE,  /* v4 interface: no surface, rays pass through */
     DRT_MAT_MIX,        /* mix: mix[1] with probability mix_amount at each hit, else mix[0] */
+    DRT_MAT_DIFFUSE_TRANSMISSION, /* v4 diffusetransmission: reflectance R/pi and transmittance T/pi */
 };
 
 struct drt_material {
@@ -139,7 +140,7 @@ struct drt_material {
     char name[128];            /* for named materials; "" otherwise */
     struct drt_tex_rgb reflectance; /* diffuse, coated, plastic Kd, phong Kd, mirror Kr */
     drt_rgb specular;          /* plastic/uber/phong Ks, glass Kr (default 1) */
-    drt_rgb transmittance;     /* glass Kt (default 1) */
+    drt_rgb transmittance;     /* glass Kt (default 1); diffusetransmission's transmittance (0.25) */
     drt_rgb eta_rgb, k;        /* conductor complex IOR; default copper */
     bool use_reflectance;      /* conductor given "reflectance" instead of eta/k */
     drt_rgb cond_reflectance;  /* that reflectance */
@@ -157,6 +158,7 @@ struct drt_material {
     int mix[2];                /* mix: indices into materials, both below this material's own */
     float mix_amount;          /* mix: in (0, 1) */
     float exponent;            /* phong: Cook's cosine power n of (r.wi)^n; default 32 */
+    float diffuse_scale;       /* diffusetransmission: "scale" of both, default 1 */
     struct drt_loc loc;
 };
 

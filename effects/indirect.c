@@ -35,7 +35,6 @@ static bool scatter(const void *state, const float *u, const struct drt_lobe *l,
                     struct drt_scatter *out)
 {
     const struct indirect *s = state;
-    (void)l;
     out->rr_weight = 1;
     if (depth >= s->rr_depth) {
         float p = fminf(1, drt_rgb_max(beta));
@@ -43,8 +42,9 @@ static bool scatter(const void *state, const float *u, const struct drt_lobe *l,
             return false;
         out->rr_weight = 1 / p;
     }
+    /* On the side of wo, or through for a transmitting lobe (diffusetransmission) */
     drt_vec3 wi = drt_sample_cosine_hemisphere(drt_v2(u[0], u[1]));
-    if (wo.z < 0)
+    if ((wo.z < 0) != l->transmit)
         wi.z = -wi.z;
     out->wi = wi;
     out->pdf = fabsf(wi.z) * DRT_INV_PI;
@@ -54,8 +54,7 @@ static bool scatter(const void *state, const float *u, const struct drt_lobe *l,
 static float scatter_pdf(const void *state, const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi)
 {
     (void)state;
-    (void)l;
-    return wo.z * wi.z > 0 ? fabsf(wi.z) * DRT_INV_PI : 0;
+    return (wo.z * wi.z > 0) != l->transmit && wi.z != 0 ? fabsf(wi.z) * DRT_INV_PI : 0;
 }
 
 static unsigned branches(const void *state, int depth)

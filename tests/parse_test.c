@@ -757,9 +757,12 @@ Test(parse, materials_v4)
     cr_assert_float_eq(m[10].eta, 1.5f, 0);
     cr_assert_float_eq(m[10].thickness, 0.01f, 0);
     cr_assert_eq(m[10].coat_maxdepth, 10);
-    cr_assert_eq(m[11].kind, DRT_MAT_DIFFUSE);
+    cr_assert_eq(m[11].kind, DRT_MAT_DIFFUSE_TRANSMISSION);
     near_rgb(m[11].reflectance.value, 0.25f, 0.25f, 0.25f, 0);
+    near_rgb(m[11].transmittance, 0.25f, 0.25f, 0.25f, 0);
+    cr_assert_float_eq(m[11].diffuse_scale, 1, 0);
     cr_assert(!strstr(warnings, "coatedconductor"), "%s", warnings);
+    cr_assert(!strstr(warnings, "diffusetransmission"), "%s", warnings);
     drt_scene_destroy(s);
     fails("WorldBegin\nMaterial \"conductor\" \"rgb reflectance\" [1 1 1] \"spectrum eta\" \"metal-Au-eta\"\n",
           DRT_ERR_SCENE, 2, 1);

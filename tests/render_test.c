@@ -881,3 +881,65 @@ Test(render, half_alpha_occluder_passes_half_the_light)
     drt_image_free(&img);
     drt_scene_destroy(s);
 }
+
+Test(render, diffuse_transmission_passes_light_through_a_sheet)
+{
+    /* pbrt-v4's diffusetransmission: R/pi on the light's side, T/pi through.
+     * A sheet lit from below by a distant light of E = 2, seen from above,
+     * reads T E / pi exactly (Whitted's direct light); lit from above it
+     * reads R E / pi.  With scale 2 both double (and are clamped at 1). */
+    const char *fmt = "LookAt 0 0 4  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [20]\n"
+                      "Film \"rgb\" \"integer xresolution\" [8] \"integer yresolution\" [8]\n"
+                      "WorldBegin\nLightSource \"distant\" \"point3 from\" [0 0 %d] \"point3 to\" [0 0 0] \"rgb L\" [2 2 2]\n"
+                      "Material \"diffusetransmission\" \"rgb reflectance\" [0.2 0.2 0.2] \"rgb transmittance\" "
+                      "[0.3 0.3 0.3] \"float scale\" %g\n" GROUND;
+    const struct {
+        int from;
+        double scale, want;
+    } cases[] = {{-1, 1, 0.3 * 2 / M_PI}, {1, 1, 0.2 * 2 / M_PI}, {-1, 2, 0.6 * 2 / M_PI}};
+    for (int k = 0; k < 3; k++) {
+        char text[1024];
+        snprintf(text, sizeof text, fmt, cases[k].from, cases[k].scale);
+        struct drt_scene *s = load(text);
+        struct drt_image img;
+        render(s, 0, 1, 1, NULL, &img);
+        for (int j = 0; j < 8; j++)
+            for (int i = 0; i < 8; i++)
+                cr_expect(fabs(px(&img, i, j)[1] - cases[k].want) < 1e-5, "case %d pixel (%d,%d): %g, want %g", k, i, j,
+                          (double)px(&img, i, j)[1], cases[k].want);
+        drt_image_free(&img);
+        drt_scene_destroy(s);
+    }
+}
+
+Test(render, diffuse_transmission_white_furnace)
+{
+    /* R + T = 1 in a uniform sky (L = 1), path traced: the sheet reads 1
+     * from either side whatever the split; 3 sigma of the image mean. */
+    struct drt_scene *s = load("LookAt 0 0 4  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [20]\n"
+                               "Film \"rgb\" \"integer xresolution\" [8] \"integer yresolution\" [8]\n"
+                               "WorldBegin\nLightSource \"infinite\" \"rgb L\" [1 1 1]\n"
+                               "Material \"diffusetransmission\" \"rgb reflectance\" [0.35 0.35 0.35] \"rgb transmittance\" "
+                               "[0.65 0.65 0.65]\n" GROUND);
+    struct drt_render_opts o;
+    drt_render_opts_default(&o);
+    o.effects = ((uint64_t)1 << drt_effect_find("area")) | ((uint64_t)1 << drt_effect_find("indirect"));
+    o.spp = 256;
+    o.seed = 3;
+    o.variance = true;
+    struct drt_image img;
+    struct drt_render_stats st;
+    render_opts(s, &o, &img, &st);
+    double mean = 0, var = 0;
+    for (int j = 0; j < 8; j++)
+        for (int i = 0; i < 8; i++) {
+            mean += px(&img, i, j)[1];
+            var += drt_sqr(px(&img, i, j)[7]);
+        }
+    mean /= 64;
+    double sig = sqrt(var) / 64;
+    cr_log_info("diffusetransmission furnace: %.5f (sigma %.2g)", mean, sig);
+    cr_expect(fabs(mean - 1) <= 3 * sig + 1e-4, "mean %.5f, want 1 (sigma %.2g)", mean, sig);
+    drt_image_free(&img);
+    drt_scene_destroy(s);
+}
