@@ -51,7 +51,7 @@ static drt_rgb tex_lookup(const struct drt_scene *scene, const struct drt_tex_rg
 static drt_rgb reflectance(const struct drt_scene *scene, const struct drt_tex_rgb *t, drt_vec2 uv)
 {
     drt_rgb c = tex_lookup(scene, t, uv);
-    return drt_rgb_make(drt_clampf(c.r, 0, 1), drt_clampf(c.g, 0, 1), drt_clampf(c.b, 0, 1));
+    return drt_rgb_clamp01(c);
 }
 
 /* A roughness: the material's, or channel 0 of its image texture at uv. */
@@ -181,8 +181,8 @@ void drt_material_bsdf(const struct drt_scene *scene, const struct drt_material 
         drt_rgb r = drt_rgb_scale(tex_lookup(scene, &m->reflectance, uv), m->diffuse_scale);
         drt_rgb t = drt_rgb_scale(m->transmittance, m->diffuse_scale);
         a->kind = b->kind = DRT_LOBE_DIFFUSE;
-        a->color = drt_rgb_make(drt_clampf(r.r, 0, 1), drt_clampf(r.g, 0, 1), drt_clampf(r.b, 0, 1));
-        b->color = drt_rgb_make(drt_clampf(t.r, 0, 1), drt_clampf(t.g, 0, 1), drt_clampf(t.b, 0, 1));
+        a->color = drt_rgb_clamp01(r);
+        b->color = drt_rgb_clamp01(t);
         b->transmit = true;
         out->nlobes = 2;
         break;
@@ -211,8 +211,6 @@ void drt_material_bsdf(const struct drt_scene *scene, const struct drt_material 
         b->color = drt_rgb_all(1);
         b->coat_eta = eta;
         b->coat_thickness = m->thickness;
-        /* a delta path leaves after at most maxdepth / 2 visits (pbrt's Sample_f) */
-        b->coat_visits = m->coat_maxdepth > 0 ? m->coat_maxdepth / 2 : 0;
         b->coat_maxdepth = m->coat_maxdepth;
         b->coat_ax = a->ax;
         b->coat_ay = a->ay;
@@ -387,7 +385,7 @@ static float coat_transmit(const struct drt_lobe *l, float cos_o)
     float T = 1 - drt_fresnel_dielectric(c, eta);
     if (l->coat_thickness <= 0)
         return T;
-    float cos_in = drt_safe_sqrt(1 - (1 - c * c) / (eta * eta));
+    float cos_in = drt_coat_cos_inside(c, eta);
     return cos_in > 0 ? T * expf(-l->coat_thickness / cos_in) : 0;
 }
 
@@ -431,17 +429,19 @@ static drt_rgb dielectric_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi)
 /* What the coat reflects back down meets a smooth conductor again, all of
  * it in the mirror direction: the factor
  *     S(w) = sum_{j<K} (F(w) F_c(w') Tr(w')^2)^j
- * per channel, K = coat_visits (exact: pbrt-v4's walk in expectation). */
+ * per channel, K = maxdepth / 2: a delta path leaves after at most that
+ * many visits (pbrt-v4's Sample_f; exact in expectation). */
 static drt_rgb coat_bounces(const struct drt_lobe *l, float cos_o)
 {
     float c = fabsf(cos_o), eta = l->coat_eta;
-    float ci = drt_safe_sqrt(1 - (1 - c * c) / (eta * eta));
+    float ci = drt_coat_cos_inside(c, eta);
+    int K = l->coat_maxdepth > 0 ? l->coat_maxdepth / 2 : 0;
     float F = drt_fresnel_dielectric(c, eta);
     float tr2 = l->coat_thickness > 0 && ci > 0 ? expf(-2 * l->coat_thickness / ci) : (ci > 0 ? 1.0f : 0.0f);
     drt_rgb fc = drt_fresnel_complex(ci, l->eta_c, l->k);
     float x[3] = {F * fc.r * tr2, F * fc.g * tr2, F * fc.b * tr2}, S[3];
     for (int i = 0; i < 3; i++)
-        S[i] = x[i] < 1 ? (1 - powf(x[i], (float)l->coat_visits)) / (1 - x[i]) : (float)l->coat_visits;
+        S[i] = x[i] < 1 ? (1 - powf(x[i], (float)K)) / (1 - x[i]) : (float)K;
     return drt_rgb_make(S[0], S[1], S[2]);
 }
 
@@ -499,9 +499,9 @@ int drt_lobe_collapse(const struct drt_lobe *l, drt_vec3 wo, struct drt_dir_weig
     case DRT_LOBE_CONDUCTOR:
         if (l->coat_eta > 0) {
             /* Under a coat: in and out along the mirror pair, every bounce inside (exact) */
-            float ci = fabsf(drt_coat_inside(wo, l->coat_eta).z), t = coat_transmit(l, wo.z);
+            float ci = drt_coat_cos_inside(wo.z, l->coat_eta), t = coat_transmit(l, wo.z);
             drt_rgb w = drt_rgb_mul(drt_fresnel_complex(ci, l->eta_c, l->k), coat_bounces(l, wo.z));
-            out[0] = (struct drt_dir_weight){mirror, drt_rgb_scale(w, l->coat_visits > 0 ? t * t : 0), false};
+            out[0] = (struct drt_dir_weight){mirror, drt_rgb_scale(w, l->coat_maxdepth > 1 ? t * t : 0), false};
             return 1;
         }
         out[0] = (struct drt_dir_weight){mirror, drt_fresnel_complex(fabsf(wo.z), l->eta_c, l->k), false};

@@ -35,7 +35,6 @@ struct drt_lobe {
     float coat_eta;       /* DIFFUSE or CONDUCTOR under a coat: the coat's IOR (0: no coat) */
     float coat_thickness; /* ... the coat's optical thickness (pbrt's thickness; attenuation only) */
     drt_rgb coat_scale;   /* ... color / eta^2 times the sum over internal bounces (material.c) */
-    int coat_visits;      /* CONDUCTOR under a coat (coat_eta > 0 too): the most visits of the base a delta path makes, maxdepth / 2 */
     int coat_maxdepth;    /* ... under a coat: pbrt's maxdepth, for the walk of core/layered.c */
     float coat_ax, coat_ay; /* ... under a coat: the interface's GGX alphas (smooth below DRT_SMOOTH_ALPHA) */
     float exponent;       /* PHONG cosine power */

@@ -161,10 +161,13 @@ static inline drt_rgb drt_fresnel_complex(float cos_i, drt_rgb eta, drt_rgb k)
 /* Under a smooth coat of IOR eta (inside / outside): the direction inside
  * the layer, mirrored to point away from the base like w, whose refraction
  * out of the coat is w.  Its tangential part is w's over eta. */
+static inline float drt_coat_cos_inside(float cos_o, float eta)
+{
+    return drt_safe_sqrt(1 - (1 - cos_o * cos_o) / (eta * eta));
+}
 static inline drt_vec3 drt_coat_inside(drt_vec3 w, float eta)
 {
-    float s = 1 / eta;
-    return drt_v3(w.x * s, w.y * s, copysignf(drt_safe_sqrt(1 - (1 - w.z * w.z) * s * s), w.z));
+    return drt_v3(w.x / eta, w.y / eta, copysignf(drt_coat_cos_inside(w.z, eta), w.z));
 }
 
 /* The inverse: the outside direction of an inside one u; false when u

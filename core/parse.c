@@ -1511,11 +1511,6 @@ enum usage {
     U_IOR,       /* eta or k: per-channel values at 650 / 550 / 450 nm */
 };
 
-static drt_rgb rgb_clamp01(drt_rgb c)
-{
-    return drt_rgb_make(drt_clampf(c.r, 0, 1), drt_clampf(c.g, 0, 1), drt_clampf(c.b, 0, 1));
-}
-
 /* The scene texture `name` used by the colour parameter p. */
 static drt_status lookup_spectrum_texture(struct parser *P, const struct param *p, int *index)
 {
@@ -1659,7 +1654,7 @@ static drt_status p_color(struct parser *P, struct plist *pl, const char *name, 
     if (u == U_REFLECT && (c.r > 1 || c.g > 1 || c.b > 1)) {
         warnf(p->loc, "parameter \"%s %s\" is a reflectance above 1; clamped to 1", p->tname,
               p->name);
-        c = rgb_clamp01(c);
+        c = drt_rgb_clamp01(c);
     }
     p->used = true;
     *out = c;
@@ -2842,9 +2837,8 @@ static drt_status do_shape(struct parser *P, const char *type, struct plist *pl,
 {
     float alpha;
     int tex;
-    bool given;
     struct param *ap = find(pl, "alpha");
-    TRY(p_float_tex_ref(P, pl, "alpha", 1, &alpha, &given, &tex));
+    TRY(p_float_tex_ref(P, pl, "alpha", 1, &alpha, NULL, &tex));
     if (!isfinite(alpha))
         return errf(P, DRT_ERR_SCENE, ap ? ap->loc : loc, "Shape \"%s\": \"alpha\" must be finite", type);
     P->shape_alpha = drt_clampf(alpha, 0, 1);

@@ -467,6 +467,7 @@ static bool render_block(struct ctx *c, struct tls *t, int x0, int y0, int bw, i
     const volatile int *stop = c->opts->stop;
     int s0 = c->opts->sample_begin, s1 = c->opts->sample_end > 0 ? c->opts->sample_end : c->spp;
     int n = bw * bh;
+    bool moments = c->img->nch > 3; /* the variance channels are wanted */
     struct pixel_acc acc[16];
     memset(acc, 0, sizeof acc);
     struct drt_sample_key key[16];
@@ -486,7 +487,7 @@ static bool render_block(struct ctx *c, struct tls *t, int x0, int y0, int bw, i
         for (int k = 0; k < n; k++) {
             struct origin o = {true, false, false, 0, r[k].o, false};
             drt_rgb L = shade(c, t, &r[k], hits >> k & 1 ? &h[k] : NULL, 0, 0, key[k], drt_rgb_all(1), &o);
-            pixel_add(&acc[k], t, L, w[k], c->img->nch > 3);
+            pixel_add(&acc[k], t, L, w[k], moments);
         }
     }
     for (int k = 0; k < n; k++)

@@ -51,6 +51,10 @@ static inline drt_rgb drt_rgb_madd(drt_rgb acc, drt_rgb a, drt_rgb b)
 {
     return (drt_rgb){acc.r + a.r * b.r, acc.g + a.g * b.g, acc.b + a.b * b.b};
 }
+static inline drt_rgb drt_rgb_clamp01(drt_rgb a)
+{
+    return (drt_rgb){drt_clampf(a.r, 0, 1), drt_clampf(a.g, 0, 1), drt_clampf(a.b, 0, 1)};
+}
 static inline bool drt_rgb_is_black(drt_rgb a) { return a.r == 0 && a.g == 0 && a.b == 0; }
 static inline float drt_rgb_max(drt_rgb a) { return fmaxf(a.r, fmaxf(a.g, a.b)); }
 static inline float drt_rgb_avg(drt_rgb a) { return (a.r + a.g + a.b) * (1.0f / 3.0f); }
