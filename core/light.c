@@ -22,6 +22,11 @@ static drt_status build_area(const struct drt_scene *scene, const struct drt_are
                  x.m[0][2] * (x.m[1][0] * x.m[2][1] - x.m[1][1] * x.m[2][0]);
     float scale = cbrtf(fabsf(det3)); /* exact for uniform scales */
     l->type = DRT_LT_AREA;
+    const struct drt_anim_xform *ax = &sh->world_from_object;
+    if (sh->object < 0 && ax->animated && !drt_xform_equal(&ax->x[0], &ax->x[1])) {
+        l->motion = ax;
+        l->open_from_world = drt_xform_inverse(&x);
+    }
     l->L = al->L;
     l->twosided = al->twosided;
     l->shape = al->shape;
@@ -252,6 +257,15 @@ drt_status drt_lights_create(const struct drt_scene *scene, struct drt_light_set
     return DRT_OK;
 }
 
+bool drt_light_motion(const struct drt_light *l, float time, struct drt_xform *D)
+{
+    if (!l->motion)
+        return false;
+    struct drt_xform x = drt_anim_xform_at(l->motion, time);
+    *D = drt_xform_mul(&x, &l->open_from_world);
+    return true;
+}
+
 void drt_lights_destroy(struct drt_light_set *ls)
 {
     if (!ls)
@@ -350,6 +364,7 @@ bool drt_light_sample_collapsed(const struct drt_light *l, drt_vec3 p, struct dr
         out->wi = drt_mul(v, 1 / dist);
         out->dist = dist;
         out->p = l->center;
+        out->n = l->n;
         float I = area_intensity_factor(l, drt_neg(out->wi));
         if (I <= 0)
             return false;

@@ -44,6 +44,11 @@ struct drt_light {
     bool inward;            /* sphere under ReverseOrientation: emits on its inside */
     /* For the collapsed intensity of a non-planar mesh: per-triangle area-weighted normals. */
     const float *tri_an;    /* 3 floats per triangle: A_i n_i */
+    /* A moving emitter (its shape's transform animated): the geometry above
+     * is frozen at shutter open; drt_light_motion gives where it is later.
+     * NULL when it does not move. */
+    const struct drt_anim_xform *motion;
+    struct drt_xform open_from_world;  /* the inverse of world_from_object at shutter open */
 
     /* Infinite lights with an environment map (scene-owned pixels); I is
      * then the map's mean radiance, for Whitted's ambient term. */
@@ -65,11 +70,17 @@ struct drt_light_set {
     void *priv;
 };
 
-/* Build the light set of a scene (world space, at time `time` for moving
- * emitters: area lights are frozen at shutter open).  DRT_ERR_NOMEM on
- * failure.  A zero-area emitter is kept and never contributes. */
+/* Build the light set of a scene in world space.  Area lights are built at
+ * shutter open; a moving one is carried to a ray's time by
+ * drt_light_motion.  DRT_ERR_NOMEM on failure.  A zero-area emitter is kept
+ * and never contributes. */
 drt_status drt_lights_create(const struct drt_scene *scene, struct drt_light_set *out, struct drt_diag *d);
 void drt_lights_destroy(struct drt_light_set *ls);
+
+/* The affine map D from moving area light l's geometry (frozen at shutter
+ * open) to where the emitter is at `time`: D = world_from_object(time) x
+ * open_from_world.  False (D untouched) when l does not move. */
+bool drt_light_motion(const struct drt_light *l, float time, struct drt_xform *D);
 
 /* A light sample seen from a reference point. */
 struct drt_light_sample {
@@ -79,6 +90,7 @@ struct drt_light_sample {
     float pdf;       /* solid-angle pdf of wi; 1 for delta samples */
     bool delta;      /* a point, a direction, or a collapsed area light: no MIS */
     drt_vec3 p;      /* sampled point (area lights) */
+    drt_vec3 n;      /* the emitter's unit normal at p (area lights; 0 for a collapsed non-planar one) */
 };
 
 /* The collapsed sample (area effect off) of light l from reference point p.

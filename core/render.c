@@ -53,6 +53,7 @@ struct ctx {
     /* Enabled effects by stage, with their table index and state. */
     int ncam, cam[DRT_PLAN_MAX_EFFECTS];
     int light_fx;                /* table index of the light-stage effect, or -1 */
+    bool motion;                 /* an enabled effect moves geometry (time): lights move too */
     int nscat, scat[DRT_PLAN_MAX_EFFECTS];
     void *state[DRT_PLAN_MAX_EFFECTS];
     struct drt_image *img;
@@ -196,6 +197,81 @@ static drt_rgb escaped(const struct ctx *c, const struct drt_ray *ray, const str
     return L;
 }
 
+/* Moving emitters.  A light's geometry is frozen at shutter open; where the
+ * emitter is at time t is D(t) applied to it (drt_light_motion).  The light
+ * effect samples the frozen light as seen from D^-1 p, and the sample is
+ * carried back by D.  D maps points uniformly by area within each surface
+ * element, scaled by J = |det D| |D^-T n| (Nanson's formula), so a
+ * solid-angle pdf converts through the area measure:
+ *     pdf = pdf' (cos'/d'^2) / J x (d^2/cos).
+ * For rigid motion and uniform scales the factor is 1; Li is kept, which is
+ * exact for those (the emitter's intensity scales as the square of its
+ * distance) and the collapsed light's approximation otherwise. */
+static bool light_moved(const struct ctx *c, const struct drt_light *l, float time, struct drt_xform *D)
+{
+    return c->motion && drt_light_motion(l, time, D);
+}
+
+static float moved_pdf(const struct drt_xform *D, float pdf, drt_vec3 pf, drt_vec3 qf, drt_vec3 nqf, drt_vec3 p,
+                       drt_vec3 q)
+{
+    const float (*m)[4] = D->m;
+    float det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+                m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    drt_vec3 nw = drt_xform_normal(D, nqf);
+    drt_vec3 vf = drt_sub(qf, pf), v = drt_sub(q, p);
+    float J = fabsf(det) * drt_length(nw);
+    float cf = fabsf(drt_dot(nqf, vf)) / drt_length(vf), cw = fabsf(drt_dot(nw, v)) / (drt_length(nw) * drt_length(v));
+    float r = cf * drt_dot(v, v) / (drt_dot(vf, vf) * J * cw);
+    return isfinite(r) ? pdf * r : 0;
+}
+
+/* Sample light l from p (normal n) at `time`, moving it there first. */
+static bool light_sample_at(const struct ctx *c, const struct drt_light *l, const float *u, drt_vec3 p, drt_vec3 n,
+                            float time, struct drt_light_sample *ls)
+{
+    struct drt_xform D;
+    bool moved = light_moved(c, l, time, &D);
+    drt_vec3 pf = p;
+    if (moved) {
+        struct drt_xform Di = drt_xform_inverse(&D);
+        pf = drt_xform_point(&Di, p);
+        n = drt_normalize(drt_xform_normal(&Di, n));
+    }
+    bool ok = u ? drt_effects[c->light_fx]->light(c->state[c->light_fx], u, l, pf, n, ls)
+                : drt_light_sample_collapsed(l, pf, ls);
+    if (!ok || !moved)
+        return ok;
+    drt_vec3 qf = ls->p, q = drt_xform_point(&D, qf), v = drt_sub(q, p);
+    float dist = drt_length(v);
+    if (!(dist > 0))
+        return false;
+    if (!ls->delta) {
+        ls->pdf = moved_pdf(&D, ls->pdf, pf, qf, ls->n, p, q);
+        ls->n = drt_normalize(drt_xform_normal(&D, ls->n));
+    }
+    ls->wi = drt_mul(v, 1 / dist);
+    ls->dist = dist;
+    ls->p = q;
+    return ls->pdf > 0;
+}
+
+/* The light effect's solid-angle pdf of reaching light l at q (normal nq)
+ * from p along wi, at `time`. */
+static float light_pdf_at(const struct ctx *c, const struct drt_light *l, drt_vec3 p, drt_vec3 wi, drt_vec3 q,
+                          drt_vec3 nq, float time)
+{
+    const struct drt_effect *fx = drt_effects[c->light_fx];
+    struct drt_xform D;
+    if (!light_moved(c, l, time, &D))
+        return fx->light_pdf(c->state[c->light_fx], l, p, wi, q, nq);
+    struct drt_xform Di = drt_xform_inverse(&D);
+    drt_vec3 pf = drt_xform_point(&Di, p), qf = drt_xform_point(&Di, q);
+    drt_vec3 nqf = drt_normalize(drt_xform_normal(&Di, nq));
+    float pdf = fx->light_pdf(c->state[c->light_fx], l, pf, drt_normalize(drt_sub(qf, pf)), qf, nqf);
+    return moved_pdf(&D, pdf, pf, qf, nqf, p, q);
+}
+
 /* Direct light at a surface from every light, with shadow rays. */
 static drt_rgb direct(const struct ctx *c, struct tls *t, const struct drt_surface *s, const struct drt_bsdf *b,
                       drt_vec3 wo, int depth, uint32_t node, struct drt_sample_key key, float time)
@@ -210,14 +286,14 @@ static drt_rgb direct(const struct ctx *c, struct tls *t, const struct drt_surfa
             float u[DRT_EFFECT_MAX_DIMS];
             key.stream = mix32(node, 0x1000u + (uint32_t)j);
             draw(c, key, c->light_fx, depth, u);
-            if (!drt_effects[c->light_fx]->light(c->state[c->light_fx], u, l, s->p, b->frame.n, &ls) || ls.pdf <= 0)
+            if (!light_sample_at(c, l, u, s->p, b->frame.n, time, &ls) || ls.pdf <= 0)
                 continue;
         } else if (l->type == DRT_LT_INFINITE) {
             /* Whitted's ambient term: unshadowed, diffuse lobes only. */
             for (int i = 0; i < b->nlobes; i++)
                 L = drt_rgb_add(L, drt_lobe_ambient(&b->lobe[i], wo_l, l->I));
             continue;
-        } else if (!drt_light_sample_collapsed(l, s->p, &ls)) {
+        } else if (!light_sample_at(c, l, NULL, s->p, b->frame.n, time, &ls)) {
             continue;
         }
         drt_vec3 wi_l = drt_frame_to_local(&b->frame, ls.wi);
@@ -283,7 +359,7 @@ static drt_rgb shade(const struct ctx *c, struct tls *t, const struct drt_ray *r
             if (org->count_emission) {
                 L = Le;
             } else if (org->sampled && c->light_fx >= 0) {
-                float pl = drt_effects[c->light_fx]->light_pdf(c->state[c->light_fx], l, org->p, drt_neg(wo), s.p, s.ng);
+                float pl = light_pdf_at(c, l, org->p, drt_neg(wo), s.p, s.ng, ray->time);
                 L = drt_rgb_scale(Le, power_heuristic(org->pdf, pl));
             }
         }
@@ -766,6 +842,7 @@ drt_status drt_render(const struct drt_scene *scene, const struct drt_render_opt
     }
 
     double t0 = now_seconds();
+    c->motion = motion;
     struct drt_accel_opts ao = {motion, opts->isa, opts->threads};
     if ((st = drt_accel_create(scene, &ao, &c->accel, d)) != DRT_OK)
         goto done;

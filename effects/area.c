@@ -45,6 +45,7 @@ static bool finish(const struct drt_light *l, drt_vec3 p, drt_vec3 q, drt_vec3 n
     out->wi = drt_mul(v, 1 / dist);
     out->dist = dist;
     out->p = q;
+    out->n = nq;
     out->pdf = pdf;
     out->delta = false;
     out->Li = drt_light_le(l, nq, drt_neg(out->wi));

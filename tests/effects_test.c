@@ -1017,6 +1017,100 @@ Test(effects, time_rotation_is_slerped)
     drt_scene_destroy(s);
 }
 
+/* A lamp that moves during the shutter: a 0.4 x 0.4 quad at z = 1.5 facing
+ * down, at EndTime translated by (1.2, 0, 0) after a rotation of 40 degrees
+ * about y.  pbrt interpolates the translation linearly and slerps the
+ * rotation, so at time t its corners are T(1.2 t) R_y(40 t) c_k.  The ground
+ * (albedo RHO) under it reads RHO/pi times the time-average of Lambert's
+ * polygon irradiance of those corners, computed here by the midpoint rule. */
+static const struct cam k_mlamp_cam = {{0.5, 0, 1}, {0.5, 0, 0}, {0, 1, 0}, 60, 4, 4};
+
+static void mlamp_corners(double t, double v[4][3])
+{
+    static const double c[4][2] = {{-0.2, -0.2}, {-0.2, 0.2}, {0.2, 0.2}, {0.2, -0.2}};
+    double a = 40 * t * PI_D / 180;
+    for (int k = 0; k < 4; k++) {
+        double x = c[k][0], y = c[k][1], z = 1.5;
+        v[k][0] = x * cos(a) + z * sin(a) + 1.2 * t;
+        v[k][1] = y;
+        v[k][2] = -x * sin(a) + z * cos(a);
+    }
+}
+
+/* The ground pixel value at X: irradiance (polygon = true) or the collapsed
+ * light's point value L A cos_l cos_g / r^2, averaged over [0, 1] or taken at t0. */
+static double mlamp_want(const double X[3], bool polygon, bool average)
+{
+    const double n[3] = {0, 0, 1};
+    const int N = average ? 4000 : 1;
+    double acc = 0;
+    for (int k = 0; k < N; k++) {
+        double v[4][3];
+        mlamp_corners(average ? (k + 0.5) / N : 0, v);
+        if (polygon) {
+            acc += polygon_irradiance(X, n, (const double(*)[3])v, 4, AREA_L);
+            continue;
+        }
+        double e1[3], e2[3], nl[3], w[3];
+        for (int i = 0; i < 3; i++) {
+            e1[i] = v[1][i] - v[0][i];
+            e2[i] = v[3][i] - v[0][i];
+            w[i] = (v[0][i] + v[1][i] + v[2][i] + v[3][i]) / 4 - X[i];
+        }
+        cross3(e1, e2, nl); /* -z at t = 0: the emitting side */
+        normalize3(nl);
+        double r2 = dot3(w, w), cl = -dot3(nl, w) / sqrt(r2), cg = w[2] / sqrt(r2);
+        acc += cl > 0 ? AREA_L * 0.16 * cl * cg / r2 : 0;
+    }
+    return RHO / PI_D * acc / N;
+}
+
+Test(effects, time_moving_area_light)
+{
+    char text[4096], cam[512], lq[512], gq[512];
+    cam_directives(&k_mlamp_cam, cam, sizeof cam, NULL);
+    quad(lq, sizeof lq, -0.2, 0.2, -0.2, 0.2, 1.5, -1);
+    quad(gq, sizeof gq, -50, 50, -50, 50, 0, +1);
+    snprintf(text, sizeof text,
+             "%sWorldBegin\nAttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [%g %g %g]\n"
+             "Material \"diffuse\" \"rgb reflectance\" [0 0 0]\n"
+             "ActiveTransform EndTime\nTranslate 1.2 0 0\nRotate 40 0 1 0\nActiveTransform All\n%sAttributeEnd\n"
+             "Material \"diffuse\" \"rgb reflectance\" [%g %g %g]\n%s",
+             cam, AREA_L, AREA_L, AREA_L, lq, RHO, RHO, RHO, gq);
+    struct drt_scene *s = load(text);
+    /* Light samples (area), light samples weighed by MIS against the
+     * diffuse bounce that hits the lamp (area + indirect), and the collapsed
+     * lamp (area off): each sampled where the lamp is at the ray's time.
+     * Tolerance 3 sigma of drt's per-pixel standard error (an iid estimate,
+     * above the stratified estimator's error). */
+    static const struct {
+        const char *effects;
+        bool polygon;
+    } k_case[] = {{"time,area", true}, {"time,area,indirect", true}, {"time", false}};
+    for (size_t c = 0; c < sizeof k_case / sizeof *k_case; c++) {
+        struct drt_image img;
+        render(s, (struct ropt){.effects = fx(k_case[c].effects), .spp = 1024, .seed = 35, .max_depth = 1}, &img);
+        double worst = 0, apart = 0;
+        for (int j = 0; j < img.h; j++)
+            for (int i = 0; i < img.w; i++) {
+                double X[3];
+                cam_on_plane(&k_mlamp_cam, i + 0.5, j + 0.5, 0, X);
+                double want = mlamp_want(X, k_case[c].polygon, true), frozen = mlamp_want(X, k_case[c].polygon, false);
+                double got = val(&img, i, j, 1), sig = sderr(&img, i, j, 1);
+                cr_expect(fabs(got - want) <= 3 * sig + 1e-6 * want,
+                          "%s, pixel (%d,%d): %.6f, want the shutter's mean %.6f (sigma %.2g; frozen at open %.6f)",
+                          k_case[c].effects, i, j, got, want, sig, frozen);
+                worst = fmax(worst, fabs(got - want) / sig);
+                apart = fmax(apart, fabs(frozen - want) / sig);
+            }
+        cr_log_info("moving lamp, %s: worst |error| %.2f sigma; frozen lamp up to %.0f sigma away; pixel (0,0) %.6f sigma %.2g",
+                    k_case[c].effects, worst, apart, val(&img, 0, 0, 1), sderr(&img, 0, 0, 1));
+        cr_expect(apart > 20, "the motion changes the answer: %.1f sigma", apart);
+        drt_image_free(&img);
+    }
+    drt_scene_destroy(s);
+}
+
 /* ---- lens --------------------------------------------------------------------- */
 
 /* Camera at the origin looking down +z, fov 30, 64 x 64; an emitting sphere
