@@ -549,22 +549,31 @@ static bool render_block(struct ctx *c, struct tls *t, int x0, int y0, int bw, i
     struct drt_sample_key key[16];
     for (int k = 0; k < n; k++)
         key[k] = (struct drt_sample_key){(uint32_t)(c->x0 + x0 + k % bw), (uint32_t)(c->y0 + y0 + k / bw), 0, 0};
+    /* With every effect off, the Whitted core draws nothing: each sample of
+     * a pixel is the same camera ray and gives the same radiance (stochastic
+     * alpha, mix materials and layered walks hash the ray, not the sample).
+     * The first sample is traced and the others add its value again. */
+    bool repeat = c->ncam == 0 && c->light_fx < 0 && c->nscat == 0;
+    drt_rgb L[16];
+    float w[16];
     for (int i = s0; i < s1; i++) {
         if (stop && *stop)
             return false; /* the tile is left unfinished */
-        struct drt_ray r[16];
-        struct drt_isect h[16];
-        float w[16];
-        for (int k = 0; k < n; k++) {
-            key[k].index = (uint32_t)i;
-            camera_ray(c, key[k], &r[k], &w[k]);
+        if (!repeat || i == s0) {
+            struct drt_ray r[16];
+            struct drt_isect h[16];
+            for (int k = 0; k < n; k++) {
+                key[k].index = (uint32_t)i;
+                camera_ray(c, key[k], &r[k], &w[k]);
+            }
+            unsigned hits = cast_camera(c, t, r, n, h);
+            for (int k = 0; k < n; k++) {
+                struct origin o = {true, false, false, 0, r[k].o, false};
+                L[k] = shade(c, t, &r[k], hits >> k & 1 ? &h[k] : NULL, 0, 0, key[k], drt_rgb_all(1), &o);
+            }
         }
-        unsigned hits = cast_camera(c, t, r, n, h);
-        for (int k = 0; k < n; k++) {
-            struct origin o = {true, false, false, 0, r[k].o, false};
-            drt_rgb L = shade(c, t, &r[k], hits >> k & 1 ? &h[k] : NULL, 0, 0, key[k], drt_rgb_all(1), &o);
-            pixel_add(&acc[k], t, L, w[k], moments);
-        }
+        for (int k = 0; k < n; k++)
+            pixel_add(&acc[k], t, L[k], w[k], moments);
     }
     for (int k = 0; k < n; k++)
         pixel_store(c, &acc[k], x0 + k % bw, y0 + k / bw);

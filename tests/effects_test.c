@@ -1500,6 +1500,38 @@ Test(effects, isolation_none_is_whitted)
     drt_scene_destroy(w);
 }
 
+Test(effects, isolation_none_traces_one_sample)
+{
+    /* With every effect off the N samples of a pixel are one ray tree, so
+     * spp 7 must give the spp 1 image bit for bit (a sum of 7 equal floats,
+     * exact in double, divided by 7) and trace no more rays. */
+    struct drt_scene *s = load(k_busy);
+    struct drt_image img[2];
+    uint64_t rays[2] = {0, 0};
+    for (int k = 0; k < 2; k++) {
+        struct drt_render_opts o;
+        drt_render_opts_default(&o);
+        o.effects = 0;
+        o.spp = k ? 7 : 1;
+        o.threads = 2;
+        o.sampler = drt_sampler_find("stratified");
+        struct drt_render_stats st;
+        struct drt_diag d = {0};
+        cr_assert_eq(drt_render(s, &o, &img[k], &st, &d), DRT_OK, "render: %s", d.msg);
+        for (int r = 0; r < DRT_RAY_KINDS; r++)
+            rays[k] += st.rays[r];
+        cr_expect_eq(st.samples, (uint64_t)npix(&img[k]) * (unsigned)o.spp, "every sample is counted");
+    }
+    for (size_t i = 0; i < npix(&img[0]); i++)
+        for (int ch = 0; ch < 3; ch++)
+            cr_expect_eq(img[0].px[i * img[0].nch + ch], img[1].px[i * img[1].nch + ch], "pixel %zu", i);
+    cr_expect_eq(rays[1], rays[0], "spp 7 traced %llu rays, spp 1 %llu", (unsigned long long)rays[1],
+                 (unsigned long long)rays[0]);
+    drt_image_free(&img[0]);
+    drt_image_free(&img[1]);
+    drt_scene_destroy(s);
+}
+
 Test(effects, isolation_aa_acts_only_on_edges)
 {
     struct drt_scene *s = edge_scene("PixelFilter \"box\"");
