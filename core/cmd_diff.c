@@ -1,8 +1,11 @@
 /* cmd_diff.c: `drt diff A.exr B.exr [--heatmap OUT.png]`.
  *
  * Prints the metrics of core/metrics.h, one "label: value" line each, with B
- * as the reference (relMSE divides by B), over every channel of the two
- * images; they must have the same size and channel count.  The heatmap is
+ * as the reference (relMSE divides by B).  When both images have channels
+ * named R, G and B and either has others (drt's --aov variance channels,
+ * alpha), the colour channels are compared and a note on stderr says what
+ * was left out; otherwise, or with --all-channels, every channel is, and the
+ * two images must have the same channel count.  They must have the same size.  The heatmap is
  * |A - B| averaged over the channels, divided by its maximum (or by
  * --heatmap-max: a value, to put several heatmaps on one scale, or a
  * percentile pNN, so that a few outliers do not turn the map dark), clamped
@@ -22,8 +25,10 @@
 
 static void diff_usage(FILE *f)
 {
-    fprintf(f, "usage: drt diff A.exr B.exr [--heatmap OUT.png] [--heatmap-max V|pNN]\n"
-               "  Compares A with the reference B over all channels; prints, one per line:\n"
+    fprintf(f, "usage: drt diff A.exr B.exr [--all-channels] [--heatmap OUT.png] [--heatmap-max V|pNN]\n"
+               "  Compares A with the reference B over R, G, B when both have them (AOV and\n"
+               "  alpha channels are left out), else, or with --all-channels, over every\n"
+               "  channel; prints, one per line:\n"
                "    rmse      sqrt(mean (a-b)^2)\n"
                "    relmse    mean (a-b)^2 / (b^2 + 0.01)   (pbrt/Mitsuba convention)\n"
                "    psnr      10 log10(1 / mse) in dB, peak 1 on linear values (inf when equal)\n"
@@ -34,6 +39,35 @@ static void diff_usage(FILE *f)
                "  --heatmap-max V     the error that maps to the top of the colormap instead;\n"
                "  --heatmap-max pNN   or that percentile of the errors (p99: outliers saturate)\n"
                "  Exit status 0; 2 for unreadable images or different sizes or channel counts.\n");
+}
+
+/* The positions of channels R, G and B in names; false unless all three are there. */
+static bool find_rgb(char **names, int nch, int idx[3])
+{
+    static const char *const want[3] = {"R", "G", "B"};
+    for (int k = 0; k < 3; k++) {
+        idx[k] = -1;
+        for (int c = 0; c < nch && names; c++)
+            if (names[c] && !strcmp(names[c], want[k]))
+                idx[k] = c;
+        if (idx[k] < 0)
+            return false;
+    }
+    return true;
+}
+
+/* Replace *px (w x h pixels of nch channels) by its channels idx[0..2]. */
+static bool keep_rgb(float **px, size_t npx, int nch, const int idx[3])
+{
+    float *out = malloc(npx * 3 * sizeof *out);
+    if (!out)
+        return false;
+    for (size_t p = 0; p < npx; p++)
+        for (int k = 0; k < 3; k++)
+            out[3 * p + (size_t)k] = (*px)[p * (size_t)nch + (size_t)idx[k]];
+    free(*px);
+    *px = out;
+    return true;
 }
 
 /* viridis at 0, 0.1, ..., 1 (matplotlib's table), sRGB-encoded. */
@@ -110,11 +144,14 @@ int drt_cmd_diff(int argc, char **argv)
     const char *paths[2] = {NULL, NULL}, *heatmap = NULL;
     double heat_max = 0, heat_pct = 0;
     int np = 0;
+    bool all_channels = false;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
             diff_usage(stdout);
             return 0;
+        } else if (!strcmp(a, "--all-channels")) {
+            all_channels = true;
         } else if (!strcmp(a, "--heatmap") && v) {
             heatmap = v;
             i++;
@@ -146,16 +183,35 @@ int drt_cmd_diff(int argc, char **argv)
     }
 
     float *px[2] = {NULL, NULL};
-    int w[2], h[2], nch[2];
+    char **names[2] = {NULL, NULL};
+    int w[2], h[2], nch[2], nnames[2] = {0, 0};
     struct drt_diag d = {0};
     for (int k = 0; k < 2; k++) {
-        drt_status st = drt_image_read(paths[k], &px[k], &w[k], &h[k], &nch[k], NULL, &d);
+        drt_status st = drt_image_read(paths[k], &px[k], &w[k], &h[k], &nch[k], &names[k], &d);
         if (st != DRT_OK) {
             free(px[0]);
+            drt_image_free_names(names[0], nnames[0]);
             return drt_cli_fail(st, &d);
         }
+        nnames[k] = nch[k];
     }
     int rc = 0;
+    int idx[2][3];
+    bool rgb = !all_channels && find_rgb(names[0], nch[0], idx[0]) && find_rgb(names[1], nch[1], idx[1]);
+    if (rgb && (nch[0] > 3 || nch[1] > 3) && w[0] == w[1] && h[0] == h[1]) {
+        size_t npx = (size_t)w[0] * (size_t)h[0];
+        for (int k = 0; k < 2; k++) {
+            if (nch[k] > 3)
+                fprintf(stderr, "drt: note: comparing R, G, B; %d other channel%s of '%s' left out\n", nch[k] - 3,
+                        nch[k] == 4 ? "" : "s", paths[k]);
+            if (!keep_rgb(&px[k], npx, nch[k], idx[k])) {
+                d = (struct drt_diag){0};
+                rc = drt_cli_fail(drt_diag_set(&d, DRT_ERR_NOMEM, "", 0, 0, "out of memory"), &d);
+                goto done;
+            }
+            nch[k] = 3;
+        }
+    }
     if (w[0] != w[1] || h[0] != h[1] || nch[0] != nch[1]) {
         fprintf(stderr, "drt: error: cannot compare '%s' (%dx%d, %d channels) with '%s' (%dx%d, %d channels): %s differ\n",
                 paths[0], w[0], h[0], nch[0], paths[1], w[1], h[1], nch[1],
@@ -187,7 +243,9 @@ int drt_cmd_diff(int argc, char **argv)
     }
     fflush(stdout);
 done:
-    free(px[0]);
-    free(px[1]);
+    for (int k = 0; k < 2; k++) {
+        drt_image_free_names(names[k], nnames[k]);
+        free(px[k]);
+    }
     return rc;
 }

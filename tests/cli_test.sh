@@ -48,6 +48,13 @@ expect 0 "" "$DRT" render "$T/good.pbrt" -o "$T/t2.exr" --threads 2 --quiet
 same_pixels() { "$DRT" diff "$1" "$2" 2>/dev/null | grep -qx 'max_abs: 0'; }
 same_pixels "$T/t1.exr" "$T/t2.exr" && ok || bad "1 and 2 threads differ"
 
+# diff compares colour: a render with --aov variance (9 channels) against
+# the same render without (3) reads as equal, with a note on what was left out.
+expect 0 "" "$DRT" render "$T/good.pbrt" -o "$T/aov.exr" --threads 1 --aov variance --quiet
+expect 0 "6 other channels of '.*aov.exr' left out" "$DRT" diff "$T/aov.exr" "$T/t1.exr"
+grep -qx 'max_abs: 0' "$T/out" && ok || bad "diff of an AOV image with its plain render: $(cat "$T/out")"
+expect 2 "the channel counts differ" "$DRT" diff --all-channels "$T/aov.exr" "$T/t1.exr"
+
 # Bad input: file:line:col, status 2, the good output untouched.
 cp "$T/a.exr" "$T/keep.exr"
 printf 'WorldBegin\nShape "sphere" "float radius" -1\n' >"$T/neg.pbrt"

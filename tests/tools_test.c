@@ -387,7 +387,14 @@ Test(tools, diff_refuses_different_sizes_and_channel_counts)
     char *err = slurp(in_dir(6, "stderr.txt"));
     cr_expect(strstr(err, "sizes differ") != NULL, "stderr: %s", err);
     free(err);
-    char *chans[] = {"diff", (char *)a, (char *)c, NULL};
+    /* RGB against RGBA: the colour is compared, the alpha left out, unless
+     * every channel is asked for */
+    char *rgba[] = {"diff", (char *)a, (char *)c, NULL};
+    cr_expect_eq(run(drt_cmd_diff, rgba, NULL), 0);
+    err = slurp(in_dir(6, "stderr.txt"));
+    cr_expect(strstr(err, "1 other channel of") != NULL, "stderr: %s", err);
+    free(err);
+    char *chans[] = {"diff", "--all-channels", (char *)a, (char *)c, NULL};
     cr_expect_eq(run(drt_cmd_diff, chans, NULL), 2);
     err = slurp(in_dir(6, "stderr.txt"));
     cr_expect(strstr(err, "channel counts differ") != NULL, "stderr: %s", err);
