@@ -219,6 +219,14 @@ void drt_material_bsdf(const struct drt_scene *scene, const struct drt_material 
         out->nlobes = 2;
         break;
     }
+    case DRT_MAT_THIN_DIELECTRIC:
+        a->kind = DRT_LOBE_DIELECTRIC;
+        a->thin = true;
+        a->specular = true;
+        a->eta = m->eta > 0 ? m->eta : 1.5f;
+        a->color = a->color_t = drt_rgb_all(1);
+        out->nlobes = 1;
+        break;
     case DRT_MAT_DIELECTRIC:
         a->kind = DRT_LOBE_DIELECTRIC;
         set_alpha(a, m, scene, uv);
@@ -520,6 +528,17 @@ int drt_lobe_collapse(const struct drt_lobe *l, drt_vec3 wo, struct drt_dir_weig
     case DRT_LOBE_DIELECTRIC: {
         float F = drt_fresnel_dielectric(wo.z, l->eta);
         int n = 0;
+        if (l->thin) {
+            /* pbrt-v4's ThinDielectricBxDF: both faces alike, the geometric
+             * series of the sheet's inner bounces with T = 1 - F at each */
+            F = drt_fresnel_dielectric(fabsf(wo.z), l->eta);
+            float R = F < 1 ? F + (1 - F) * (1 - F) * F / (1 - F * F) : 1;
+            if (R > 0)
+                out[n++] = (struct drt_dir_weight){mirror, drt_rgb_all(R), false};
+            if (R < 1)
+                out[n++] = (struct drt_dir_weight){drt_neg(wo), drt_rgb_all(1 - R), true};
+            return n;
+        }
         if (F > 0)
             out[n++] = (struct drt_dir_weight){mirror, drt_rgb_scale(l->color, F), false};
         drt_vec3 wt;

@@ -39,6 +39,7 @@ struct drt_lobe {
     float coat_ax, coat_ay; /* ... under a coat: the interface's GGX alphas (smooth below DRT_SMOOTH_ALPHA) */
     float exponent;       /* PHONG cosine power */
     bool transmit;        /* DIFFUSE: color/pi between opposite sides instead (diffusetransmission) */
+    bool thin;            /* DIELECTRIC: a thin sheet (always specular): reflects R, passes 1 - R undeflected */
 };
 
 #define DRT_MAX_LOBES 2
@@ -87,7 +88,9 @@ struct drt_dir_weight {
 /* The directions a lobe collapses to when nothing samples it: reflection
  * lobes give the mirror direction weighted by their Fresnel or Kr (a rough
  * lobe's by the Fresnel of the macro surface, the mirror of Cook's paper);
- * DIELECTRIC gives mirror and refraction weighted by F and (1-F)/eta^2; a
+ * DIELECTRIC gives mirror and refraction weighted by F and (1-F)/eta^2 (a
+ * thin one the mirror weighted by R = F + (1-F)^2 F / (1 - F^2), the sum of
+ * the sheet's inner reflections, and -wo by 1 - R, as pbrt-v4); a
  * DIFFUSE lobe gives none.  Returns the count (0..2) written to out. */
 int drt_lobe_collapse(const struct drt_lobe *l, drt_vec3 wo, struct drt_dir_weight out[2]);
 

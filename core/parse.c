@@ -2116,10 +2116,13 @@ static drt_status build_material_type(struct parser *P, const char *type, struct
         m->use_reflectance = gr;
         return read_roughness(P, pl, pre, 0.0f, m);
     }
-    if (strcmp(type, "dielectric") == 0 || strcmp(type, "thindielectric") == 0) {
+    if (strcmp(type, "thindielectric") == 0) {
+        /* pbrt-v4's has no roughness: smooth, both faces at once */
+        m->kind = DRT_MAT_THIN_DIELECTRIC;
+        return read_dielectric_eta(P, pl, m, NULL);
+    }
+    if (strcmp(type, "dielectric") == 0) {
         m->kind = DRT_MAT_DIELECTRIC;
-        if (type[0] == 't')
-            warnf(loc, "thindielectric is rendered as a (solid) dielectric");
         TRY(read_dielectric_eta(P, pl, m, NULL));
         return read_roughness(P, pl, "", 0.0f, m);
     }

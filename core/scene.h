@@ -124,7 +124,7 @@ struct drt_texture {
 enum drt_material_kind {
     DRT_MAT_DIFFUSE,    /* v4 diffuse, v3 matte */
     DRT_MAT_CONDUCTOR,  /* v4 conductor, v3 metal */
-    DRT_MAT_DIELECTRIC, /* v4 dielectric / thindielectric, v3 glass */
+    DRT_MAT_DIELECTRIC, /* v4 dielectric, v3 glass */
     DRT_MAT_COATED,     /* v4 coateddiffuse */
     DRT_MAT_COATED_CONDUCTOR, /* v4 coatedconductor: the conductor fields under a coat of eta */
     DRT_MAT_MIRROR,     /* v3 mirror: perfect specular scaled by Kr, no Fresnel */
@@ -133,6 +133,7 @@ enum drt_material_kind {
     DRT_MAT_INTERFACE,  /* v4 interface: no surface, rays pass through */
     DRT_MAT_MIX,        /* mix: mix[1] with probability mix_amount at each hit, else mix[0] */
     DRT_MAT_DIFFUSE_TRANSMISSION, /* v4 diffusetransmission: reflectance R/pi and transmittance T/pi */
+    DRT_MAT_THIN_DIELECTRIC, /* v4 thindielectric: a thin sheet of eta, smooth, light goes straight through */
 };
 
 struct drt_material {

@@ -736,7 +736,7 @@ Test(parse, materials_v4)
     cr_assert_float_eq(m[3].eta, 1.33f, 1e-7);
     cr_assert(!m[3].remaproughness);
     near_rgb(m[3].specular, 1, 1, 1, 0);
-    cr_assert_eq(m[4].kind, DRT_MAT_DIELECTRIC);
+    cr_assert_eq(m[4].kind, DRT_MAT_THIN_DIELECTRIC);
     cr_assert_float_eq(m[4].eta, 1.5f, 0);
     cr_assert_eq(m[5].kind, DRT_MAT_COATED);
     near_rgb(m[5].albedo, 0.1f, 0.2f, 0.3f, 1e-7f);

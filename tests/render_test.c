@@ -17,6 +17,8 @@
  *   - a glass slab at normal incidence transmits (1-F) / eta^2 in and
  *     (1-F) eta^2 out, plus internal round trips F^2 each, as deep as maxdepth
  *     lets them go; F = ((eta-1)/(eta+1))^2;
+ *   - a thin dielectric sheet reflects R = F + (1-F)^2 F / (1 - F^2) and
+ *     passes 1 - R undeflected, F the unpolarised Fresnel factor;
  *   - images are bit-identical for 1, 2 and 3 threads, and effects = 0 is
  *     bit-identical to the scene's own Integrator "whitted".
  * Deterministic (delta) renders use 1 sample per pixel at the pixel centre
@@ -372,6 +374,56 @@ Test(render, glass_slab_transmits_fresnel_squared)
         cr_log_info("glass slab maxdepth %d: %.7f, want %.7f (infinite series (1-F)/(1+F) L = %.7f)", depths[k], got,
                     want, (1 - F) / (1 + F) * L);
         cr_expect(fabs(got - want) < 1e-5 * want, "maxdepth %d: %.7f, want %.7f", depths[k], got, want);
+        drt_image_free(&img);
+        drt_scene_destroy(s);
+    }
+}
+
+/* Unpolarised Fresnel reflectance of a dielectric of IOR eta seen at cos_i. */
+static double fresnel_unpolarised(double cos_i, double eta)
+{
+    double sin2_t = (1 - cos_i * cos_i) / (eta * eta);
+    if (sin2_t >= 1)
+        return 1;
+    double cos_t = sqrt(1 - sin2_t);
+    double rs = (cos_i - eta * cos_t) / (cos_i + eta * cos_t), rp = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    return (rs * rs + rp * rp) / 2;
+}
+
+Test(render, thin_dielectric_reflects_and_passes_its_inner_series)
+{
+    /* A thin sheet of eta 1.5 at z = 0 between a lamp of L 2 below (z = -1,
+     * facing up) and a lamp of L 3 above (z = 10, facing down), seen from
+     * angle theta.  Light inside the sheet bounces between its faces, so the
+     * sheet reflects R = F + (1-F)^2 F / (1 - F^2) (= 2F / (1+F)) and passes
+     * T = 1 - R straight through, F the unpolarised Fresnel at theta (pbrt-v4's
+     * ThinDielectricBxDF): the pixel reads 3 R + 2 T. */
+    const double eta = 1.5, thetas[] = {0, 60, 80};
+    for (int k = 0; k < 3; k++) {
+        double th = thetas[k] * M_PI / 180;
+        char text[2048];
+        snprintf(text, sizeof text,
+                 "LookAt 0 %.9g %.9g  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [1]\n"
+                 "Film \"rgb\" \"integer xresolution\" [1] \"integer yresolution\" [1]\n"
+                 "Integrator \"whitted\" \"integer maxdepth\" [3]\n"
+                 "WorldBegin\nAttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [2 2 2]\n"
+                 "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" "
+                 "[-500 -500 -1  500 -500 -1  500 500 -1  -500 500 -1]\nAttributeEnd\n"
+                 "AttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [3 3 3]\n"
+                 "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" "
+                 "[-500 -500 10  -500 500 10  500 500 10  500 -500 10]\nAttributeEnd\n"
+                 "Material \"thindielectric\" \"float eta\" %g\n"
+                 "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" "
+                 "[-20 -20 0  20 -20 0  20 20 0  -20 20 0]\n",
+                 -5 * sin(th), 5 * cos(th), eta);
+        struct drt_scene *s = load(text);
+        struct drt_image img;
+        render(s, 0, 1, 1, NULL, &img);
+        double F = fresnel_unpolarised(cos(th), eta), R = F + (1 - F) * (1 - F) * F / (1 - F * F);
+        double want = 3 * R + 2 * (1 - R), got = px(&img, 0, 0)[1];
+        cr_log_info("thin dielectric at %g deg: %.7f, want %.7f (R %.5f)", thetas[k], got, want, R);
+        cr_expect(fabs(got - want) < 2e-5 * want, "theta %g: %.7f, want 3 R + 2 (1 - R) = %.7f (R = %.6f)", thetas[k],
+                  got, want, R);
         drt_image_free(&img);
         drt_scene_destroy(s);
     }
