@@ -13,7 +13,7 @@
 #include "texture.h"
 #include "transform.h"
 
-enum geom_kind { G_TRI, G_SPHERE_POINT, G_USER_SPHERE, G_USER_DISK };
+enum geom_kind { G_TRI, G_SPHERE_POINT, G_USER_SPHERE, G_USER_DISK, G_CURVE };
 
 /* One Embree geometry: what a hit on it means. */
 struct geom {
@@ -30,6 +30,8 @@ struct geom {
     /* quadrics: object <-> space of the holding scene */
     struct drt_xform space_from_obj;
     float radius, inner, height;
+    /* curves: P is Embree's buffer of 4 (x, y, z, radius) control points a segment */
+    enum drt_curve_type curve;
 };
 
 /* An Embree scene (the top one or an instanced child) and its geometries by geomID. */
@@ -283,6 +285,15 @@ static void alpha_filter(const struct RTCFilterFunctionNArguments *args)
     }
 }
 
+/* Spherical interpolation of unit vectors (pbrt's Slerp). */
+static drt_vec3 slerp3(drt_vec3 a, drt_vec3 b, float t)
+{
+    float th = acosf(drt_clampf(drt_dot(a, b), -1, 1)), s = sinf(th);
+    if (s < 1e-4f)
+        return th < 1 ? drt_normalize(drt_add(drt_mul(a, 1 - t), drt_mul(b, t))) : (t < 0.5f ? a : b);
+    return drt_add(drt_mul(a, sinf((1 - t) * th) / s), drt_mul(b, sinf(t * th) / s));
+}
+
 /* Add shape sh to level lv with its geometry transformed by space_from_obj.
  * Returns the Embree geomID, or -1 on error. */
 static int add_shape(struct drt_accel *a, struct level *lv, int shape, const struct drt_xform *space_from_obj)
@@ -338,6 +349,54 @@ static int add_shape(struct drt_accel *a, struct level *lv, int shape, const str
             rtcSetGeometryIntersectFilterFunction(geo, alpha_filter);
             rtcSetGeometryOccludedFilterFunction(geo, alpha_filter);
         }
+    } else if (sh->kind == DRT_SHAPE_CURVE) {
+        static const enum RTCGeometryType type[] = {RTC_GEOMETRY_TYPE_FLAT_BEZIER_CURVE,
+                                                    RTC_GEOMETRY_TYPE_ROUND_BEZIER_CURVE,
+                                                    RTC_GEOMETRY_TYPE_NORMAL_ORIENTED_BEZIER_CURVE};
+        g->kind = G_CURVE;
+        g->curve = sh->curve_type;
+        bool ribbon = sh->curve_type == DRT_CURVE_RIBBON; /* the parser requires its normals */
+        geo = rtcNewGeometry(a->device, type[sh->curve_type]);
+        float *V = rtcSetNewGeometryBuffer(geo, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 4 * sizeof(float), sh->nverts);
+        unsigned *I = rtcSetNewGeometryBuffer(geo, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT, sizeof(unsigned), sh->ncurves);
+        float *Nb = ribbon ? rtcSetNewGeometryBuffer(geo, RTC_BUFFER_TYPE_NORMAL, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                     sh->nverts)
+                           : NULL;
+        if (!V || !I || (ribbon && !Nb) || a->err != DRT_OK) {
+            rtcReleaseGeometry(geo);
+            return -1;
+        }
+        /* Widths are the object's; a transform scales them by its mean scale */
+        const float(*x)[4] = space_from_obj->m;
+        float det = x[0][0] * (x[1][1] * x[2][2] - x[1][2] * x[2][1]) - x[0][1] * (x[1][0] * x[2][2] - x[1][2] * x[2][0]) +
+                    x[0][2] * (x[1][0] * x[2][1] - x[1][1] * x[2][0]);
+        float scale = cbrtf(fabsf(det));
+        for (uint32_t c = 0; c < sh->ncurves; c++) {
+            I[c] = 4 * c;
+            float w0 = sh->curve_w[2 * c], w1 = sh->curve_w[2 * c + 1];
+            drt_vec3 n0 = drt_v3(0, 0, 0), n1 = n0;
+            if (ribbon) {
+                const float *n = sh->N + 6 * c;
+                n0 = drt_normalize(drt_xform_normal(space_from_obj, drt_v3(n[0], n[1], n[2])));
+                n1 = drt_normalize(drt_xform_normal(space_from_obj, drt_v3(n[3], n[4], n[5])));
+            }
+            for (uint32_t j = 0; j < 4; j++) {
+                const float *q = sh->P + 12 * c + 3 * j;
+                drt_vec3 p = drt_xform_point(space_from_obj, drt_v3(q[0], q[1], q[2]));
+                float *v = V + 16 * c + 4 * j;
+                v[0] = p.x, v[1] = p.y, v[2] = p.z;
+                /* a linear width is a Bezier of evenly spaced control values */
+                v[3] = 0.5f * scale * (w0 + (w1 - w0) * (float)j / 3);
+                if (ribbon) {
+                    drt_vec3 n = slerp3(n0, n1, (float)j / 3);
+                    Nb[12 * c + 3 * j] = n.x, Nb[12 * c + 3 * j + 1] = n.y, Nb[12 * c + 3 * j + 2] = n.z;
+                }
+            }
+        }
+        if (sh->curve_type == DRT_CURVE_FLAT)
+            rtcSetGeometryTessellationRate(geo, 8); /* ray-facing quads per segment (default 4) */
+        g->P = V;
+        g->flip = false;
     } else {
         float s;
         g->radius = sh->radius;
@@ -792,6 +851,47 @@ static bool hit_geom(const struct drt_accel *a, const struct drt_ray *r, const s
     return inst;
 }
 
+/* A curve hit in the holding scene's space: the unit tangent, the unit
+ * normal (a flat curve's faces the ray; a tube's and a ribbon's are Embree's
+ * Ng) and pbrt's v across the curve in [0, 1].  d is the ray direction in
+ * that space. */
+static void curve_frame(const struct geom *g, const struct drt_isect *h, drt_vec3 d, drt_vec3 *tan, drt_vec3 *n,
+                        float *v)
+{
+    const float *c = g->P + 16 * h->prim;
+    float u = h->u, a = (1 - u) * (1 - u), b = 2 * u * (1 - u), e = u * u;
+    drt_vec3 t = drt_v3(0, 0, 0);
+    for (int k = 0; k < 3; k++) {
+        const float *c0 = c + 4 * k, *c1 = c0 + 4;
+        float w = k == 0 ? a : k == 1 ? b : e;
+        t = drt_add(t, drt_mul(drt_v3(c1[0] - c0[0], c1[1] - c0[1], c1[2] - c0[2]), w));
+    }
+    if (!(drt_dot(t, t) > 0))
+        t = drt_frame_from_z(drt_normalize(d)).s; /* a segment shrunk to a point */
+    t = drt_normalize(t);
+    drt_vec3 side = drt_cross(t, d); /* across the curve, seen along d */
+    float sl = drt_length(side);
+    side = sl > 0 ? drt_mul(side, 1 / sl) : drt_frame_from_z(t).s;
+    drt_vec3 nf = drt_cross(side, t); /* in the plane of t and d, facing -d */
+    if (drt_dot(nf, d) > 0)
+        nf = drt_neg(nf);
+    if (g->curve == DRT_CURVE_FLAT) {
+        *n = nf;
+        *v = drt_clampf(0.5f * (h->v + 1), 0, 1);
+    } else {
+        drt_vec3 ng = drt_dot(h->ng, h->ng) > 0 ? drt_normalize(h->ng) : nf;
+        *n = ng;
+        *v = g->curve == DRT_CURVE_RIBBON ? drt_clampf(h->v, 0, 1) : drt_clampf(0.5f + 0.5f * drt_dot(ng, side), 0, 1);
+    }
+    *tan = t;
+}
+
+/* The ray direction in the holding scene's space. */
+static drt_vec3 holding_dir(bool inst, const float m[12], const struct drt_ray *r)
+{
+    return inst ? drt_sub(m34_inv_point(m, drt_add(r->o, r->d)), m34_inv_point(m, r->o)) : r->d;
+}
+
 void drt_accel_surface(const struct drt_accel *a, const struct drt_ray *r, const struct drt_isect *h,
                        struct drt_surface *s)
 {
@@ -832,6 +932,12 @@ void drt_accel_surface(const struct drt_accel *a, const struct drt_ray *r, const
         } else {
             uv = drt_v2(b1 + b2, b2); /* pbrt's default vertex uvs (0,0) (1,0) (1,1) */
         }
+    } else if (g->kind == G_CURVE) {
+        drt_vec3 t;
+        float v;
+        curve_frame(g, h, holding_dir(inst, m, r), &t, &ng, &v);
+        ns = ng;
+        uv = drt_v2(h->u, v);
     } else {
         /* Quadrics: object-space point, normal and pbrt's (u, v). */
         drt_vec3 po;
@@ -913,6 +1019,12 @@ void drt_accel_surface_derivs(const struct drt_accel *a, const struct drt_ray *r
             du = drt_mul(drt_sub(drt_mul(e02, d12.y), drt_mul(e12, d02.y)), 1 / det);
             dv = drt_mul(drt_sub(drt_mul(e12, d02.x), drt_mul(e02, d12.x)), 1 / det);
         }
+    } else if (g->kind == G_CURVE) {
+        /* along the curve, and across it in the surface */
+        drt_vec3 n;
+        float v;
+        curve_frame(g, h, holding_dir(inst, m, r), &du, &n, &v);
+        dv = drt_cross(n, du);
     } else {
         /* Quadrics, pbrt-v4's full sphere and disk, in object space */
         const float(*inv)[4] = g->space_from_obj.inv;

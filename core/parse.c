@@ -2630,6 +2630,157 @@ static drt_status add_mesh_shape(struct parser *P, struct drt_mesh *m, struct dr
     return attach_area_light(P, si, loc);
 }
 
+/* ---- Curves ---- */
+
+/* pbrt-v4's curve: the control points P of a degree 2 or 3 Bezier spline
+ * (segments sharing their end points) or uniform B-spline, each segment
+ * turned into the four control points of a cubic Bezier (degree elevation,
+ * B-spline to Bezier conversion); the width goes linearly along the whole
+ * curve from width0 to width1.  flat: a ribbon facing the ray; cylinder: a
+ * round tube (pbrt shades a flat ribbon as one); ribbon: a band turned by
+ * the normals N at the segment ends (pbrt slerps between them). */
+static drt_status add_curve(struct parser *P, struct plist *pl, struct drt_loc loc)
+{
+    const double *cp, *nv;
+    size_t np, nn;
+    struct param *pp, *npar, *tp;
+    TRY(p_triples(P, pl, "P", &cp, &np, &pp));
+    if (!pp)
+        return errf(P, DRT_ERR_SCENE, loc, "curve needs control points \"point3 P\"");
+    int degree;
+    const char *basis, *type;
+    struct drt_loc dloc = loc, bloc = loc;
+    TRY(p_int(P, pl, "degree", 3, &degree, NULL));
+    if (find(pl, "degree"))
+        dloc = find(pl, "degree")->loc;
+    if (degree != 2 && degree != 3)
+        return errf(P, DRT_ERR_SCENE, dloc, "curve \"degree\" must be 2 or 3 (got %d)", degree);
+    TRY(p_string(P, pl, "basis", "bezier", &basis, &bloc));
+    bool bezier = strcmp(basis, "bezier") == 0;
+    if (!bezier && strcmp(basis, "bspline") != 0)
+        return errf(P, DRT_ERR_SCENE, bloc, "curve \"basis\" must be \"bezier\" or \"bspline\" (got \"%s\")", basis);
+    TRY(p_string(P, pl, "type", "flat", &type, NULL));
+    tp = find(pl, "type");
+    enum drt_curve_type ct = DRT_CURVE_CYLINDER;
+    if (strcmp(type, "flat") == 0)
+        ct = DRT_CURVE_FLAT;
+    else if (strcmp(type, "ribbon") == 0)
+        ct = DRT_CURVE_RIBBON;
+    else if (strcmp(type, "cylinder") != 0)
+        warnf(tp ? tp->loc : loc, "unknown curve type \"%s\"; using \"cylinder\" (as pbrt-v4)", type);
+    size_t d = (size_t)degree, nseg;
+    if (bezier) {
+        if (np < d + 1 || (np - 1) % d != 0)
+            return errf(P, DRT_ERR_SCENE, pp->loc,
+                        "curve: %zu control points; a degree %d Bezier curve needs %d + %d n (n >= 0)", np, degree,
+                        degree + 1, degree);
+        nseg = (np - 1) / d;
+    } else {
+        if (np < d + 1)
+            return errf(P, DRT_ERR_SCENE, pp->loc,
+                        "curve: %zu control points; a degree %d B-spline needs at least %d", np, degree, degree + 1);
+        nseg = np - d;
+    }
+    if (nseg > (1u << 24))
+        return errf(P, DRT_ERR_SCENE, pp->loc, "curve: %zu segments, more than drt takes (%u)", nseg, 1u << 24);
+    float width, w0, w1;
+    TRY(p_float(P, pl, "width", 1, &width, NULL));
+    TRY(p_float(P, pl, "width0", width, &w0, NULL));
+    TRY(p_float(P, pl, "width1", width, &w1, NULL));
+    if (!(w0 >= 0) || !(w1 >= 0) || !(w0 <= COORD_LIMIT) || !(w1 <= COORD_LIMIT))
+        return errf(P, DRT_ERR_SCENE, loc, "curve widths must be finite and not negative (got %g and %g)",
+                    (double)w0, (double)w1);
+    TRY(p_triples(P, pl, "N", &nv, &nn, &npar));
+    if (npar && ct != DRT_CURVE_RIBBON) {
+        warnf(npar->loc, "curve normals \"N\" are only used by \"ribbon\" curves; ignored");
+        npar = NULL;
+    }
+    if (ct == DRT_CURVE_RIBBON && !npar)
+        return errf(P, DRT_ERR_SCENE, loc, "a \"ribbon\" curve needs normals \"N\" at its segment ends");
+    if (npar && nn != nseg + 1)
+        return errf(P, DRT_ERR_SCENE, npar->loc, "a ribbon curve of %zu segments needs %zu normals \"N\", got %zu",
+                    nseg, nseg + 1, nn);
+    int splitdepth;
+    TRY(p_int(P, pl, "splitdepth", 3, &splitdepth, NULL)); /* pbrt's BVH splitting; Embree builds its own */
+    if (P->gs.area.on)
+        warnf(loc, "an area light on a curve is not supported (nor in pbrt-v4); the curve does not emit");
+
+    float *Pc = malloc(12 * nseg * sizeof(float)), *W = malloc(2 * nseg * sizeof(float));
+    float *Nc = npar ? malloc(6 * nseg * sizeof(float)) : NULL;
+    if (!Pc || !W || (npar && !Nc)) {
+        free(Pc);
+        free(W);
+        free(Nc);
+        return nomem(P, loc);
+    }
+    drt_status st = DRT_OK;
+    for (size_t s = 0; s < nseg && st == DRT_OK; s++) {
+        for (int k = 0; k < 3; k++) {
+            double b[4];
+            if (bezier) {
+                const double *q = cp + 3 * d * s + k;
+                if (d == 3) {
+                    b[0] = q[0], b[1] = q[3], b[2] = q[6], b[3] = q[9];
+                } else { /* degree elevation */
+                    b[0] = q[0], b[1] = (q[0] + 2 * q[3]) / 3, b[2] = (2 * q[3] + q[6]) / 3, b[3] = q[6];
+                }
+            } else {
+                const double *q = cp + 3 * s + k;
+                if (d == 3) {
+                    b[0] = (q[0] + 4 * q[3] + q[6]) / 6, b[1] = (2 * q[3] + q[6]) / 3;
+                    b[2] = (q[3] + 2 * q[6]) / 3, b[3] = (q[3] + 4 * q[6] + q[9]) / 6;
+                } else { /* to a quadratic Bezier, then elevated */
+                    double q0 = (q[0] + q[3]) / 2, q1 = q[3], q2 = (q[3] + q[6]) / 2;
+                    b[0] = q0, b[1] = (q0 + 2 * q1) / 3, b[2] = (2 * q1 + q2) / 3, b[3] = q2;
+                }
+            }
+            for (int j = 0; j < 4; j++)
+                Pc[12 * s + 3 * j + k] = (float)b[j];
+        }
+        for (int j = 0; j < 4; j++)
+            for (int key = 0; key < 2 && st == DRT_OK; key++) {
+                const float *v = Pc + 12 * s + 3 * j;
+                drt_vec3 w = drt_xform_point(&P->gs.ctm[key], drt_v3(v[0], v[1], v[2]));
+                if (!within_limit(w))
+                    st = errf(P, DRT_ERR_SCENE, pp->loc, "curve segment %zu: a control point is %s in world space",
+                              s, isfinite(w.x) && isfinite(w.y) && isfinite(w.z) ? "out of range" : "not finite");
+            }
+        W[2 * s] = w0 + (w1 - w0) * (float)((double)s / (double)nseg);
+        W[2 * s + 1] = w0 + (w1 - w0) * (float)((double)(s + 1) / (double)nseg);
+        for (int e = 0; e < 2 && Nc && st == DRT_OK; e++) {
+            const double *n = nv + 3 * (s + (size_t)e);
+            double l = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+            if (!(l > 0) || !isfinite(l))
+                st = errf(P, DRT_ERR_SCENE, npar->loc, "curve normal %zu is zero or not finite", s + (size_t)e);
+            for (int k = 0; k < 3; k++)
+                Nc[6 * s + 3 * (size_t)e + (size_t)k] = (float)(n[k] / l);
+        }
+    }
+    int si = -1;
+    if (st == DRT_OK)
+        st = new_shape(P, DRT_SHAPE_CURVE, loc, &si);
+    if (st != DRT_OK) {
+        free(Pc);
+        free(W);
+        free(Nc);
+        return st;
+    }
+    struct drt_shape *sh = &P->s->shapes[si];
+    sh->ncurves = (uint32_t)nseg;
+    sh->nverts = (uint32_t)(4 * nseg);
+    sh->curve_type = ct;
+    TRY(track(P, Pc, loc));
+    sh->P = Pc;
+    if ((st = track(P, W, loc)) != DRT_OK) {
+        free(Nc);
+        return st;
+    }
+    sh->curve_w = W;
+    TRY(track(P, Nc, loc));
+    sh->N = Nc;
+    return DRT_OK;
+}
+
 /* ---- Quadrics drt has no exact intersector for, as meshes ---- */
 
 /* pbrt-v4's parametric quadric: the point and unit outward normal at
@@ -2981,9 +3132,11 @@ static drt_status do_shape_kind(struct parser *P, const char *type, struct plist
         }
         return add_quadric_mesh(P, &q, cells_round(q.phimax * 180 / DRT_PI), 1, loc);
     }
+    if (strcmp(type, "curve") == 0)
+        return add_curve(P, pl, loc);
     if (strcmp(type, "cone") == 0 ||
         strcmp(type, "paraboloid") == 0 || strcmp(type, "hyperboloid") == 0 ||
-        strcmp(type, "curve") == 0 || strcmp(type, "heightfield") == 0 ||
+        strcmp(type, "heightfield") == 0 ||
         strcmp(type, "nurbs") == 0) {
         warnf(loc, "Shape \"%s\" is not supported; skipped", type);
         mark_all_used(pl);

@@ -163,7 +163,11 @@ struct drt_material {
     struct drt_loc loc;
 };
 
-enum drt_shape_kind { DRT_SHAPE_MESH, DRT_SHAPE_SPHERE, DRT_SHAPE_DISK };
+enum drt_shape_kind { DRT_SHAPE_MESH, DRT_SHAPE_SPHERE, DRT_SHAPE_DISK, DRT_SHAPE_CURVE };
+
+/* pbrt-v4's curve types: a ribbon facing the ray, a round tube, or a ribbon
+ * oriented by normals. */
+enum drt_curve_type { DRT_CURVE_FLAT, DRT_CURVE_CYLINDER, DRT_CURVE_RIBBON };
 
 struct drt_shape {
     enum drt_shape_kind kind;
@@ -191,6 +195,13 @@ struct drt_shape {
     float *N;           /* 3 * nverts or NULL */
     float *uv;          /* 2 * nverts or NULL */
     uint32_t *indices;  /* 3 * ntris, each < nverts (checked by the parser) */
+    /* curve: ncurves cubic Bezier segments, segment i's control points
+     * P[12 i .. 12 i + 11] (nverts = 4 ncurves), its width at u = 0 and 1 in
+     * curve_w[2 i], curve_w[2 i + 1]; a ribbon's unit normals at the two ends
+     * in N[6 i .. 6 i + 5] (NULL otherwise). */
+    uint32_t ncurves;
+    float *curve_w;
+    enum drt_curve_type curve_type;
     struct drt_loc loc;
 };
 

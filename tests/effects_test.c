@@ -1111,6 +1111,64 @@ Test(effects, time_moving_area_light)
     drt_scene_destroy(s);
 }
 
+/* ---- curves (under aa) ------------------------------------------------------- */
+
+/* A straight curve along world x (control points at x = -10, -10/3, 10/3,
+ * 10, so u = (x + 10) / 20) of width w0 -> w1, black, in front of an
+ * emitter of radiance 1 at z = 5, seen from (0, 0, -5) along +z with a box
+ * filter.  A flat curve (a ribbon turned to each ray) and a cylinder (a
+ * tube) hide a ray that passes within w/2 of the axis: with the ray
+ * through screen height sy, distance 5 |sy tan| / sqrt(1 + (sy tan)^2), so
+ * |sy tan| <= a = (w/2) / sqrt(25 - w^2/4).  A ribbon whose normals face the
+ * camera is the plane band |y| <= w/2 at z = 0: |sy tan| <= w/10.  Each
+ * pixel reads 1 minus the share of its rows inside that band. */
+static void check_curve(const char *type, const char *extra, double w0, double w1)
+{
+    const int W = 16, N = 256;
+    const double fov = 10, t = tan(fov * PI_D / 360);
+    char text[2048], em[512];
+    quad(em, sizeof em, -50, 50, -50, 50, 5, -1);
+    snprintf(text, sizeof text,
+             "LookAt 0 0 -5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [%g]\n"
+             "Film \"rgb\" \"integer xresolution\" [%d] \"integer yresolution\" [%d]\nPixelFilter \"box\"\n"
+             "WorldBegin\nAttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [1 1 1]\n%sAttributeEnd\n"
+             "Material \"diffuse\" \"rgb reflectance\" [0 0 0]\n"
+             "Shape \"curve\" \"point3 P\" [-10 0 0  -3.3333333333 0 0  3.3333333333 0 0  10 0 0] "
+             "\"float width0\" %g \"float width1\" %g \"string type\" \"%s\" %s\n",
+             fov, W, W, em, w0, w1, type, extra ? extra : "");
+    struct drt_scene *s = load(text);
+    struct drt_image img;
+    render(s, (struct ropt){.effects = fx("aa"), .spp = N, .seed = 41}, &img);
+    /* stratified 16 x 16: each of the band's two edges cuts one row of strata,
+     * var <= 2 x 16 / (4 N^2) */
+    double tol = 3 * sqrt(2 * 16.0 / (4.0 * N * N)), worst = 0;
+    int partial = 0;
+    bool plane = strcmp(type, "ribbon") == 0;
+    for (int i = 0; i < W; i++) {
+        double x = 5 * (2 * (i + 0.5) / W - 1) * t, u = (x + 10) / 20, w = w0 + (w1 - w0) * u;
+        double a = plane ? w / 10 : (w / 2) / sqrt(25 - w * w / 4);
+        /* rows ry with |1 - 2 ry / W| t <= a */
+        double r0 = W / 2.0 * (1 - a / t), r1 = W / 2.0 * (1 + a / t);
+        for (int j = 0; j < W; j++) {
+            double cover = fmax(0, fmin(j + 1, r1) - fmax(j, r0));
+            double want = 1 - cover, got = val(&img, i, j, 0);
+            partial += cover > 0 && cover < 1;
+            worst = fmax(worst, fabs(got - want));
+            cr_expect(fabs(got - want) <= tol, "%s curve, pixel (%d,%d): %.4f, want 1 - coverage %.4f (tol %.4f)", type,
+                      i, j, got, want, tol);
+        }
+    }
+    cr_log_info("%s curve: %d partly covered pixels, worst |error| %.4f (tolerance %.4f)", type, partial, worst, tol);
+    cr_expect(partial >= W, "the band crosses pixel rows");
+    drt_image_free(&img);
+    drt_scene_destroy(s);
+}
+
+Test(effects, curve_flat_covers_its_width) { check_curve("flat", NULL, 0.07, 0.07); }
+Test(effects, curve_flat_tapers_linearly) { check_curve("flat", NULL, 0.12, 0.02); }
+Test(effects, curve_cylinder_covers_its_width) { check_curve("cylinder", NULL, 0.07, 0.07); }
+Test(effects, curve_ribbon_facing_the_camera) { check_curve("ribbon", "\"normal N\" [0 0 -1  0 0 -1]", 0.07, 0.07); }
+
 /* ---- lens --------------------------------------------------------------------- */
 
 /* Camera at the origin looking down +z, fov 30, 64 x 64; an emitting sphere

@@ -40,7 +40,8 @@ FUZZ_WORDS   := AttributeBegin AttributeEnd Attribute ActiveTransform AreaLightS
                 ObjectInstance Option PixelFilter ReverseOrientation Rotate Shape Sampler Scale \
                 TransformBegin TransformEnd Transform Translate TransformTimes Texture WorldBegin \
                 WorldEnd StartTime EndTime All true false sphere disk trianglemesh plymesh \
-                bilinearmesh loopsubdiv cylinder diffuse conductor dielectric thindielectric \
+                bilinearmesh loopsubdiv cylinder curve bezier bspline flat ribbon width0 width1 degree \
+                basis diffuse conductor dielectric thindielectric \
                 coateddiffuse interface mix matte metal glass mirror plastic uber phong point spot \
                 distant infinite goniometric projection perspective orthographic rgb image \
                 gbuffer spectral halton sobol zsobol paddedsobol stratified independent pmj02bn \

@@ -1233,13 +1233,13 @@ Test(parse, mesh_module_directly)
 
 Test(parse, unsupported_shapes_warn)
 {
-    struct drt_scene *s = ok("WorldBegin\nShape \"cylinder\" \"float radius\" 1\nShape \"curve\"\n"
+    struct drt_scene *s = ok("WorldBegin\nShape \"cylinder\" \"float radius\" 1\nShape \"hyperboloid\"\n"
                              "Shape \"sphere\" \"float zmax\" 0.5\n"
                              "Shape \"loopsubdiv\" \"integer levels\" 2 \"point3 P\" [0 0 0 1 0 0 0 1 0] \"integer indices\" [0 1 2]\n");
     /* the cylinder and the partial sphere are meshes with pbrt's uvs and
-     * outward normals; the curve is skipped */
+     * outward normals; the hyperboloid is skipped */
     cr_assert_eq(s->nshapes, 3);
-    cr_assert(strstr(warnings, "\"curve\" is not supported"), "%s", warnings);
+    cr_assert(strstr(warnings, "\"hyperboloid\" is not supported"), "%s", warnings);
     cr_assert(!strstr(warnings, "cylinder"), "%s", warnings);
     const struct drt_shape *cyl = &s->shapes[0], *cap = &s->shapes[1];
     cr_assert_eq(cyl->kind, DRT_SHAPE_MESH);
@@ -1622,4 +1622,63 @@ Test(parse, loop_subdivision_reaches_the_limit_surface)
     fails("WorldBegin\nShape \"loopsubdiv\" \"integer levels\" 40 \"point3 P\" [0 0 0 1 0 0 1 1 0]"
           " \"integer indices\" [0 1 2]\n",
           DRT_ERR_SCENE, 2, 1);
+}
+
+Test(parse, curves_become_cubic_bezier_segments)
+{
+    struct drt_scene *s = ok(
+        "WorldBegin\n"
+        "Shape \"curve\" \"point3 P\" [0 0 0 1 0 0 2 0 0 3 0 0 4 1 0 5 1 0 6 0 0] \"float width0\" 1 \"float width1\" 3\n"
+        "Shape \"curve\" \"point3 P\" [0 0 0 1 2 0 2 0 0] \"integer degree\" 2 \"string type\" \"cylinder\"\n"
+        "Shape \"curve\" \"point3 P\" [0 0 0 6 0 0 12 6 0 18 0 0] \"string basis\" \"bspline\"\n"
+        "Shape \"curve\" \"point3 P\" [0 0 0 1 0 0 2 0 0 3 0 0] \"string type\" \"ribbon\" \"normal N\" [0 0 2 0 3 0]\n");
+    cr_assert_eq(s->nshapes, 4);
+    const struct drt_shape *a = &s->shapes[0], *b = &s->shapes[1], *c = &s->shapes[2], *r = &s->shapes[3];
+    for (int i = 0; i < 4; i++)
+        cr_assert_eq(s->shapes[i].kind, DRT_SHAPE_CURVE);
+    /* Bezier, degree 3: segments share their end points; widths linear along the curve */
+    cr_assert_eq(a->ncurves, 2);
+    cr_assert_eq(a->curve_type, DRT_CURVE_FLAT);
+    static const float seg1[12] = {3, 0, 0, 4, 1, 0, 5, 1, 0, 6, 0, 0};
+    for (int k = 0; k < 12; k++)
+        cr_expect_float_eq(a->P[12 + k], seg1[k], 1e-6f, "segment 1 value %d", k);
+    cr_expect_float_eq(a->curve_w[0], 1, 0);
+    cr_expect_float_eq(a->curve_w[1], 2, 1e-6f);
+    cr_expect_float_eq(a->curve_w[2], 2, 1e-6f);
+    cr_expect_float_eq(a->curve_w[3], 3, 1e-6f);
+    /* degree 2 elevated: (q0, (q0 + 2 q1)/3, (2 q1 + q2)/3, q2) */
+    cr_assert_eq(b->ncurves, 1);
+    cr_assert_eq(b->curve_type, DRT_CURVE_CYLINDER);
+    static const float elev[12] = {0, 0, 0, 2.f / 3, 4.f / 3, 0, 4.f / 3, 4.f / 3, 0, 2, 0, 0};
+    for (int k = 0; k < 12; k++)
+        cr_expect_float_eq(b->P[k], elev[k], 1e-6f, "elevated value %d", k);
+    /* uniform cubic B-spline to Bezier: (p0+4p1+p2)/6, (2p1+p2)/3, (p1+2p2)/3, (p1+4p2+p3)/6 */
+    cr_assert_eq(c->ncurves, 1);
+    static const float bsp[12] = {6, 1, 0, 8, 2, 0, 10, 4, 0, 12, 4, 0};
+    for (int k = 0; k < 12; k++)
+        cr_expect_float_eq(c->P[k], bsp[k], 1e-5f, "B-spline value %d", k);
+    /* a ribbon keeps its end normals, made unit */
+    cr_assert_eq(r->curve_type, DRT_CURVE_RIBBON);
+    cr_assert_not_null(r->N);
+    near_vec(drt_v3(r->N[0], r->N[1], r->N[2]), 0, 0, 1, 1e-7f);
+    near_vec(drt_v3(r->N[3], r->N[4], r->N[5]), 0, 1, 0, 1e-7f);
+    drt_scene_destroy(s);
+}
+
+Test(parse, curve_errors_name_the_parameter)
+{
+    /* 5 points fit no degree 3 Bezier (4 + 3n) */
+    fails("WorldBegin\nShape \"curve\" \"point3 P\" [0 0 0 1 0 0 2 0 0 3 0 0 4 0 0]\n", DRT_ERR_SCENE, 2, 15);
+    fails("WorldBegin\nShape \"curve\" \"point3 P\" [0 0 0 1 0 0 2 0 0 3 0 0] \"integer degree\" 4\n", DRT_ERR_SCENE,
+          2, 52);
+    fails("WorldBegin\nShape \"curve\" \"point3 P\" [0 0 0 1 0 0 2 0 0 3 0 0] \"string basis\" \"nurbs\"\n",
+          DRT_ERR_SCENE, 2, 52);
+    fails("WorldBegin\nShape \"curve\" \"point3 P\" [0 0 0 1 0 0 2 0 0 3 0 0] \"string type\" \"ribbon\"\n",
+          DRT_ERR_SCENE, 2, 1);
+    fails("WorldBegin\nShape \"curve\" \"point3 P\" [0 0 0 1 0 0 2 0 0 3 0 0] \"string type\" \"ribbon\" "
+          "\"normal N\" [0 0 1]\n",
+          DRT_ERR_SCENE, 2, 75);
+    fails("WorldBegin\nShape \"curve\" \"point3 P\" [0 0 0 1 0 0 2 0 0 3 0 0] \"float width\" -1\n", DRT_ERR_SCENE, 2,
+          1);
+    fails("WorldBegin\nShape \"curve\"\n", DRT_ERR_SCENE, 2, 1);
 }
