@@ -78,9 +78,9 @@ static float iface_f(const struct iface *t, drt_vec3 wo, drt_vec3 wi, bool radia
     float F = drt_fresnel_dielectric(drt_dot(wo, wm), t->eta);
     float D = drt_ggx_d(wm, t->ax, t->ay), G = drt_ggx_g(wo, wi, t->ax, t->ay);
     if (reflect)
-        return D * G * F / fabsf(4 * wi.z * wo.z);
+        return drt_ggx_ratio(D * G * F, fabsf(4 * wi.z * wo.z));
     float denom = drt_sqr(drt_dot(wi, wm) + drt_dot(wo, wm) / etap) * wi.z * wo.z;
-    float ft = D * (1 - F) * G * fabsf(drt_dot(wi, wm) * drt_dot(wo, wm) / denom);
+    float ft = drt_ggx_ratio(D * (1 - F) * G * fabsf(drt_dot(wi, wm) * drt_dot(wo, wm)), fabsf(denom));
     return radiance ? ft / (etap * etap) : ft;
 }
 

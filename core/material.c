@@ -408,7 +408,7 @@ static drt_rgb ggx_reflect_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi,
     wm = drt_normalize(wm);
     if (wm.z < 0)
         wm = drt_neg(wm);
-    float dg = drt_ggx_d(wm, l->ax, l->ay) * drt_ggx_g(wo, wi, l->ax, l->ay) / (4 * co * ci);
+    float dg = drt_ggx_ratio(drt_ggx_d(wm, l->ax, l->ay) * drt_ggx_g(wo, wi, l->ax, l->ay), 4 * co * ci);
     if (conductor)
         return drt_rgb_scale(drt_fresnel_complex(fabsf(drt_dot(wo, wm)), l->eta_c, l->k), dg);
     /* Coats are two-sided, as pbrt-v4's layered materials: either side is
@@ -427,9 +427,9 @@ static drt_rgb dielectric_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi)
     float F = drt_fresnel_dielectric(drt_dot(wo, wm), l->eta);
     float D = drt_ggx_d(wm, l->ax, l->ay), G = drt_ggx_g(wo, wi, l->ax, l->ay);
     if (reflect)
-        return drt_rgb_scale(l->color, D * G * F / fabsf(4 * ci * co));
+        return drt_rgb_scale(l->color, drt_ggx_ratio(D * G * F, fabsf(4 * ci * co)));
     float denom = drt_sqr(drt_dot(wi, wm) + drt_dot(wo, wm) / etap) * ci * co;
-    float ft = D * (1 - F) * G * fabsf(drt_dot(wi, wm) * drt_dot(wo, wm) / denom);
+    float ft = drt_ggx_ratio(D * (1 - F) * G * fabsf(drt_dot(wi, wm) * drt_dot(wo, wm)), fabsf(denom));
     /* Radiance is compressed by eta^2 entering a denser medium. */
     return drt_rgb_scale(l->color_t, ft / (etap * etap));
 }

@@ -40,11 +40,12 @@ static inline float drt_ggx_d(drt_vec3 wm, float ax, float ay)
     return 1 / (DRT_PI * ax * ay * c4 * drt_sqr(1 + e));
 }
 
+/* Smith's Lambda; infinite at grazing (tan^2 overflows), where G is 0. */
 static inline float drt_ggx_lambda(drt_vec3 w, float ax, float ay)
 {
     float t2 = drt_tan2_theta(w);
     if (!isfinite(t2))
-        return 0;
+        return INFINITY;
     float a2 = drt_cos2_phi(w) * ax * ax + drt_sin2_phi(w) * ay * ay;
     return (sqrtf(1 + a2 * t2) - 1) / 2;
 }
@@ -53,6 +54,15 @@ static inline float drt_ggx_g1(drt_vec3 w, float ax, float ay) { return 1 / (1 +
 static inline float drt_ggx_g(drt_vec3 wo, drt_vec3 wi, float ax, float ay)
 {
     return 1 / (1 + drt_ggx_lambda(wo, ax, ay) + drt_ggx_lambda(wi, ax, ay));
+}
+
+/* x / den for a microfacet BSDF's value (x = D G F ...): 0 where G vanished
+ * or the product of cosines den underflowed, so that no grazing pair of
+ * directions gives inf or NaN. */
+static inline float drt_ggx_ratio(float x, float den)
+{
+    float r = x > 0 && den > 0 ? x / den : 0;
+    return isfinite(r) ? r : 0;
 }
 
 /* Density of visible normals seen from w: G1(w) max(0, w.wm) D(wm) / |cos w|. */

@@ -771,3 +771,34 @@ Test(material, layered_walk_matches_the_smooth_closed_forms)
         }
     }
 }
+
+Test(material, microfacet_lobes_vanish_at_grazing_angles)
+{
+    /* Smith's masking-shadowing G goes to 0 as either direction grazes the
+     * surface, and faster than the 1/cos of the BRDF grows, so f cos -> 0.
+     * Below cos ~ 1e-19 tan^2 overflows a float: f must stay finite there
+     * (it read inf, a hostile scene's NaN pixels, before). */
+    struct drt_lobe cond = white_conductor(0.2f, 0.2f), diel = {0};
+    diel.kind = DRT_LOBE_DIELECTRIC;
+    diel.ax = diel.ay = 0.2f;
+    diel.eta = 1.5f;
+    diel.color = diel.color_t = drt_rgb_all(1);
+    const struct drt_lobe *lobes[2] = {&cond, &diel};
+    const float cosines[] = {1e-3f, 1e-10f, 1e-19f, 1e-25f, 3e-41f, 1e-45f};
+    drt_vec3 wo = dir_theta(60);
+    for (int k = 0; k < 2; k++)
+        for (int i = 0; i < 6; i++) {
+            float c = cosines[i], s = sqrtf(1 - c * c);
+            drt_vec3 up = drt_v3(s, 0, c), down = drt_v3(s, 0, -c);
+            for (int side = 0; side < 2; side++) {
+                drt_vec3 wi = side ? down : up;
+                drt_rgb f = drt_lobe_f(lobes[k], wo, wi), g = drt_lobe_f(lobes[k], wi, wo);
+                double fc = f.r * (double)c, gc = g.r * (double)c;
+                cr_expect(isfinite(f.r) && f.r >= 0 && isfinite(g.r) && g.r >= 0,
+                          "%s, cos %g %s: f %g, reversed %g", k ? "dielectric" : "conductor", (double)c,
+                          side ? "below" : "above", (double)f.r, (double)g.r);
+                cr_expect(fc <= 0.05 && gc <= 0.05, "%s, cos %g: f cos %g and %g must be near 0",
+                          k ? "dielectric" : "conductor", (double)c, fc, gc);
+            }
+        }
+}
