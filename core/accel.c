@@ -55,6 +55,7 @@ struct drt_accel {
     struct top_entry *top;     /* by level-0 geomID */
     int ntop, topcap;
     float t_open, t_close;     /* shutter: Embree time 0 and 1 */
+    int *shape_top;            /* world shape -> the top entry of its moving instance, or -1 */
     struct drt_diag *diag;
     drt_status err;
     _Atomic long long mem, mem_peak; /* bytes Embree holds (BVH, buffers), via its memory monitor */
@@ -350,8 +351,9 @@ static int add_shape(struct drt_accel *a, struct level *lv, int shape, const str
             rtcSetGeometryOccludedFilterFunction(geo, alpha_filter);
         }
     } else if (sh->kind == DRT_SHAPE_CURVE) {
+        /* pbrt intersects a "cylinder" as a ray-facing ribbon too */
         static const enum RTCGeometryType type[] = {RTC_GEOMETRY_TYPE_FLAT_BEZIER_CURVE,
-                                                    RTC_GEOMETRY_TYPE_ROUND_BEZIER_CURVE,
+                                                    RTC_GEOMETRY_TYPE_FLAT_BEZIER_CURVE,
                                                     RTC_GEOMETRY_TYPE_NORMAL_ORIENTED_BEZIER_CURVE};
         g->kind = G_CURVE;
         g->curve = sh->curve_type;
@@ -393,7 +395,7 @@ static int add_shape(struct drt_accel *a, struct level *lv, int shape, const str
                 }
             }
         }
-        if (sh->curve_type == DRT_CURVE_FLAT)
+        if (sh->curve_type != DRT_CURVE_RIBBON)
             rtcSetGeometryTessellationRate(geo, 8); /* ray-facing quads per segment (default 4) */
         g->P = V;
         g->flip = false;
@@ -610,6 +612,13 @@ drt_status drt_accel_create(const struct drt_scene *scene, const struct drt_acce
     rtcSetDeviceMemoryMonitorFunction(a->device, on_embree_memory, a);
     bool motion = opts && opts->motion;
     drt_status st = DRT_OK;
+    a->shape_top = malloc(((size_t)scene->nshapes + 1) * sizeof *a->shape_top);
+    if (!a->shape_top) {
+        st = DRT_ERR_NOMEM;
+        goto fail;
+    }
+    for (int s = 0; s < scene->nshapes; s++)
+        a->shape_top[s] = -1;
     struct level *top = new_level(a);
     if (!top) {
         st = DRT_ERR_NOMEM;
@@ -641,7 +650,11 @@ drt_status drt_accel_create(const struct drt_scene *scene, const struct drt_acce
                 st = DRT_ERR_NOMEM;
             continue;
         }
-        if (motion && anim_moves(&sh->world_from_object)) {
+        bool moving = motion && anim_moves(&sh->world_from_object);
+        if (moving || sh->kind == DRT_SHAPE_CURVE) {
+            /* In object space under an instance: a moving shape, and a curve,
+             * which Embree (as pbrt) then intersects in its object space, so
+             * that a non-uniform scale shapes it alike moving or not */
             struct level *lv = new_level(a);
             if (!lv) {
                 st = DRT_ERR_NOMEM;
@@ -649,8 +662,10 @@ drt_status drt_accel_create(const struct drt_scene *scene, const struct drt_acce
             }
             int child = a->nlevels - 1;
             struct drt_xform id = drt_xform_identity();
-            if (add_shape(a, lv, s, &id) < 0 || (st = add_instance(a, child, &sh->world_from_object, true)) != DRT_OK)
+            if (add_shape(a, lv, s, &id) < 0 || (st = add_instance(a, child, &sh->world_from_object, moving)) != DRT_OK)
                 st = st ? st : DRT_ERR_NOMEM;
+            else if (moving)
+                a->shape_top[s] = a->ntop - 1;
             continue;
         }
         struct drt_xform x = drt_anim_xform_at(&sh->world_from_object, a->t_open);
@@ -699,6 +714,7 @@ void drt_accel_destroy(struct drt_accel *a)
     }
     free(a->levels);
     free(a->top);
+    free(a->shape_top);
     if (a->device)
         rtcReleaseDevice(a->device);
     free(a);
@@ -851,39 +867,53 @@ static bool hit_geom(const struct drt_accel *a, const struct drt_ray *r, const s
     return inst;
 }
 
-/* A curve hit in the holding scene's space: the unit tangent, the unit
- * normal (a flat curve's faces the ray; a tube's and a ribbon's are Embree's
- * Ng) and pbrt's v across the curve in [0, 1].  d is the ray direction in
- * that space. */
-static void curve_frame(const struct geom *g, const struct drt_isect *h, drt_vec3 d, drt_vec3 *tan, drt_vec3 *n,
-                        float *v)
+/* A curve hit at p in the holding scene's space, d the ray direction
+ * there: pbrt-v4's dp/du (the Bezier's derivative), dp/dv (the width
+ * across the curve), the unit normal and v across the curve in [0, 1].  A
+ * flat curve faces the ray; a "cylinder" is that ribbon shaded as pbrt
+ * shades it, its normal turned about the curve by 90 (2v - 1) degrees
+ * towards the edge; a ribbon's normal is Embree's. */
+static void curve_frame(const struct geom *g, const struct drt_isect *h, drt_vec3 p, drt_vec3 d, drt_vec3 *dpdu,
+                        drt_vec3 *dpdv, drt_vec3 *n, float *v)
 {
     const float *c = g->P + 16 * h->prim;
-    float u = h->u, a = (1 - u) * (1 - u), b = 2 * u * (1 - u), e = u * u;
-    drt_vec3 t = drt_v3(0, 0, 0);
-    for (int k = 0; k < 3; k++) {
-        const float *c0 = c + 4 * k, *c1 = c0 + 4;
-        float w = k == 0 ? a : k == 1 ? b : e;
-        t = drt_add(t, drt_mul(drt_v3(c1[0] - c0[0], c1[1] - c0[1], c1[2] - c0[2]), w));
+    float u = h->u, w1 = 1 - u;
+    float bern[4] = {w1 * w1 * w1, 3 * u * w1 * w1, 3 * u * u * w1, u * u * u};
+    float der[3] = {3 * w1 * w1, 6 * u * w1, 3 * u * u};
+    drt_vec3 q = drt_v3(0, 0, 0), t = drt_v3(0, 0, 0);
+    float r = 0;
+    for (int k = 0; k < 4; k++) {
+        q = drt_add(q, drt_mul(drt_v3(c[4 * k], c[4 * k + 1], c[4 * k + 2]), bern[k]));
+        r += c[4 * k + 3] * bern[k];
+        if (k < 3)
+            t = drt_add(t, drt_mul(drt_v3(c[4 * k + 4] - c[4 * k], c[4 * k + 5] - c[4 * k + 1],
+                                          c[4 * k + 6] - c[4 * k + 2]),
+                                   der[k]));
     }
     if (!(drt_dot(t, t) > 0))
+        t = drt_v3(c[12] - c[0], c[13] - c[1], c[14] - c[2]); /* a derivative zero at this end */
+    if (!(drt_dot(t, t) > 0))
         t = drt_frame_from_z(drt_normalize(d)).s; /* a segment shrunk to a point */
-    t = drt_normalize(t);
-    drt_vec3 side = drt_cross(t, d); /* across the curve, seen along d */
+    drt_vec3 tu = drt_normalize(t);
+    drt_vec3 side = drt_cross(tu, d); /* across the curve, seen along d */
     float sl = drt_length(side);
-    side = sl > 0 ? drt_mul(side, 1 / sl) : drt_frame_from_z(t).s;
-    drt_vec3 nf = drt_cross(side, t); /* in the plane of t and d, facing -d */
+    side = sl > 0 ? drt_mul(side, 1 / sl) : drt_frame_from_z(tu).s;
+    drt_vec3 nf = drt_cross(side, tu); /* in the plane of t and d, facing -d */
     if (drt_dot(nf, d) > 0)
         nf = drt_neg(nf);
-    if (g->curve == DRT_CURVE_FLAT) {
-        *n = nf;
-        *v = drt_clampf(0.5f * (h->v + 1), 0, 1);
+    /* the hit's signed distance from the axis, in half widths */
+    float sd = r > 0 ? drt_clampf(drt_dot(drt_sub(p, q), side) / r, -1, 1) : 0;
+    if (g->curve == DRT_CURVE_RIBBON) {
+        *n = drt_dot(h->ng, h->ng) > 0 ? drt_normalize(h->ng) : nf;
+        *v = drt_clampf(h->v, 0, 1);
+        side = drt_normalize(drt_cross(*n, tu));
     } else {
-        drt_vec3 ng = drt_dot(h->ng, h->ng) > 0 ? drt_normalize(h->ng) : nf;
-        *n = ng;
-        *v = g->curve == DRT_CURVE_RIBBON ? drt_clampf(h->v, 0, 1) : drt_clampf(0.5f + 0.5f * drt_dot(ng, side), 0, 1);
+        float th = g->curve == DRT_CURVE_CYLINDER ? sd * (DRT_PI / 2) : 0;
+        *n = drt_add(drt_mul(nf, cosf(th)), drt_mul(side, sinf(th)));
+        *v = 0.5f * (sd + 1);
     }
-    *tan = t;
+    *dpdu = t;
+    *dpdv = drt_mul(side, 2 * r);
 }
 
 /* The ray direction in the holding scene's space. */
@@ -933,9 +963,9 @@ void drt_accel_surface(const struct drt_accel *a, const struct drt_ray *r, const
             uv = drt_v2(b1 + b2, b2); /* pbrt's default vertex uvs (0,0) (1,0) (1,1) */
         }
     } else if (g->kind == G_CURVE) {
-        drt_vec3 t;
+        drt_vec3 du, dv;
         float v;
-        curve_frame(g, h, holding_dir(inst, m, r), &t, &ng, &v);
+        curve_frame(g, h, p, holding_dir(inst, m, r), &du, &dv, &ng, &v);
         ns = ng;
         uv = drt_v2(h->u, v);
     } else {
@@ -1020,11 +1050,9 @@ void drt_accel_surface_derivs(const struct drt_accel *a, const struct drt_ray *r
             dv = drt_mul(drt_sub(drt_mul(e12, d02.x), drt_mul(e02, d12.x)), 1 / det);
         }
     } else if (g->kind == G_CURVE) {
-        /* along the curve, and across it in the surface */
-        drt_vec3 n;
+        drt_vec3 n, q = inst ? m34_inv_point(m, s->p) : s->p;
         float v;
-        curve_frame(g, h, holding_dir(inst, m, r), &du, &n, &v);
-        dv = drt_cross(n, du);
+        curve_frame(g, h, q, holding_dir(inst, m, r), &du, &dv, &n, &v);
     } else {
         /* Quadrics, pbrt-v4's full sphere and disk, in object space */
         const float(*inv)[4] = g->space_from_obj.inv;
@@ -1067,6 +1095,20 @@ void drt_accel_surface_derivs(const struct drt_accel *a, const struct drt_ray *r
     }
     *dpdu = du;
     *dpdv = dv;
+}
+
+bool drt_accel_shape_motion(const struct drt_accel *a, int shape, float time, struct drt_xform *world_from_object)
+{
+    if (shape < 0 || shape >= a->scene->nshapes || a->shape_top[shape] < 0)
+        return false;
+    float m[12], x[4][4] = {{0}};
+    rtcGetGeometryTransform(a->top[a->shape_top[shape]].inst, embree_time(a, time), RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR,
+                            m);
+    for (int c = 0; c < 4; c++)
+        for (int r = 0; r < 3; r++)
+            x[r][c] = m[c * 3 + r];
+    x[3][3] = 1;
+    return drt_xform_from_matrix((const float(*)[4])x, world_from_object);
 }
 
 void drt_accel_info(char *buf, int len)

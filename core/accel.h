@@ -80,6 +80,11 @@ void drt_accel_surface(const struct drt_accel *a, const struct drt_ray *r, const
 
 /* Bytes Embree holds for this scene (BVH and geometry buffers) now, and at
  * most since creation, from Embree's memory monitor. */
+/* Where moving world shape `shape` is at scene time `time`, exactly as
+ * Embree moves it (its keys, its interpolation); false when it does not
+ * move in this accel (no motion, or a static shape). */
+bool drt_accel_shape_motion(const struct drt_accel *a, int shape, float time, struct drt_xform *world_from_object);
+
 long long drt_accel_memory_now(const struct drt_accel *a);
 long long drt_accel_memory_peak(const struct drt_accel *a);
 

@@ -257,15 +257,6 @@ drt_status drt_lights_create(const struct drt_scene *scene, struct drt_light_set
     return DRT_OK;
 }
 
-bool drt_light_motion(const struct drt_light *l, float time, struct drt_xform *D)
-{
-    if (!l->motion)
-        return false;
-    struct drt_xform x = drt_anim_xform_at(l->motion, time);
-    *D = drt_xform_mul(&x, &l->open_from_world);
-    return true;
-}
-
 void drt_lights_destroy(struct drt_light_set *ls)
 {
     if (!ls)

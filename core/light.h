@@ -45,8 +45,8 @@ struct drt_light {
     /* For the collapsed intensity of a non-planar mesh: per-triangle area-weighted normals. */
     const float *tri_an;    /* 3 floats per triangle: A_i n_i */
     /* A moving emitter (its shape's transform animated): the geometry above
-     * is frozen at shutter open; drt_light_motion gives where it is later.
-     * NULL when it does not move. */
+     * is frozen at shutter open, and the renderer carries it to a ray's time
+     * (core/render.c).  NULL when it does not move. */
     const struct drt_anim_xform *motion;
     struct drt_xform open_from_world;  /* the inverse of world_from_object at shutter open */
 
@@ -71,16 +71,10 @@ struct drt_light_set {
 };
 
 /* Build the light set of a scene in world space.  Area lights are built at
- * shutter open; a moving one is carried to a ray's time by
- * drt_light_motion.  DRT_ERR_NOMEM on failure.  A zero-area emitter is kept
+ * shutter open; the renderer carries a moving one to a ray's time.  DRT_ERR_NOMEM on failure.  A zero-area emitter is kept
  * and never contributes. */
 drt_status drt_lights_create(const struct drt_scene *scene, struct drt_light_set *out, struct drt_diag *d);
 void drt_lights_destroy(struct drt_light_set *ls);
-
-/* The affine map D from moving area light l's geometry (frozen at shutter
- * open) to where the emitter is at `time`: D = world_from_object(time) x
- * open_from_world.  False (D untouched) when l does not move. */
-bool drt_light_motion(const struct drt_light *l, float time, struct drt_xform *D);
 
 /* A light sample seen from a reference point. */
 struct drt_light_sample {

@@ -2769,7 +2769,11 @@ static drt_status add_curve(struct parser *P, struct plist *pl, struct drt_loc l
     sh->ncurves = (uint32_t)nseg;
     sh->nverts = (uint32_t)(4 * nseg);
     sh->curve_type = ct;
-    TRY(track(P, Pc, loc));
+    if ((st = track(P, Pc, loc)) != DRT_OK) {
+        free(W);
+        free(Nc);
+        return st;
+    }
     sh->P = Pc;
     if ((st = track(P, W, loc)) != DRT_OK) {
         free(Nc);

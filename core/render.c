@@ -198,7 +198,11 @@ static drt_rgb escaped(const struct ctx *c, const struct drt_ray *ray, const str
 }
 
 /* Moving emitters.  A light's geometry is frozen at shutter open; where the
- * emitter is at time t is D(t) applied to it (drt_light_motion).  The light
+ * emitter is at time t is D(t) = world_from_object(t) open_from_world, with
+ * world_from_object(t) read from Embree, which moves the emitter's geometry
+ * by its own keys and interpolation: so a light sample lies on the emitter
+ * the rays meet, even where the motion starts or stops inside the shutter
+ * (sampled by 17 keys, core/accel.c).  The light
  * effect samples the frozen light as seen from D^-1 p, and the sample is
  * carried back by D.  D maps points uniformly by area within each surface
  * element, scaled by J = |det D| |D^-T n| (Nanson's formula), so a
@@ -209,7 +213,11 @@ static drt_rgb escaped(const struct ctx *c, const struct drt_ray *ray, const str
  * distance) and the collapsed light's approximation otherwise. */
 static bool light_moved(const struct ctx *c, const struct drt_light *l, float time, struct drt_xform *D)
 {
-    return c->motion && drt_light_motion(l, time, D);
+    struct drt_xform x;
+    if (!c->motion || !l->motion || !drt_accel_shape_motion(c->accel, l->shape, time, &x))
+        return false;
+    *D = drt_xform_mul(&x, &l->open_from_world);
+    return true;
 }
 
 static float moved_pdf(const struct drt_xform *D, float pdf, drt_vec3 pf, drt_vec3 qf, drt_vec3 nqf, drt_vec3 p,

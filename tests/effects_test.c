@@ -1019,19 +1019,27 @@ Test(effects, time_rotation_is_slerped)
 
 /* A lamp that moves during the shutter: a 0.4 x 0.4 quad at z = 1.5 facing
  * down, at EndTime translated by (1.2, 0, 0) after a rotation of 40 degrees
- * about y.  pbrt interpolates the translation linearly and slerps the
- * rotation, so at time t its corners are T(1.2 t) R_y(40 t) c_k.  The ground
- * (albedo RHO) under it reads RHO/pi times the time-average of Lambert's
- * polygon irradiance of those corners, computed here by the midpoint rule. */
+ * about y (and, in one variant, a scale of 2 along x).  pbrt interpolates
+ * the translation and the scale linearly and slerps the rotation, so at
+ * motion time s its corners are T(1.2 s) R_y(40 s) S(1 + s, 1, 1) c_k; with
+ * TransformTimes 0 0.3 under a shutter [0, 1] the motion stops early,
+ * s = min(t / 0.3, 1).  The ground (albedo RHO) under it reads RHO/pi times the
+ * time-average of Lambert's polygon irradiance of those corners, by the
+ * midpoint rule. */
 static const struct cam k_mlamp_cam = {{0.5, 0, 1}, {0.5, 0, 0}, {0, 1, 0}, 60, 4, 4};
 
-static void mlamp_corners(double t, double v[4][3])
+struct mlamp {
+    bool scale;     /* Scale 2 1 1 at EndTime */
+    double t_end;   /* TransformTimes 0 t_end */
+};
+
+static void mlamp_corners(const struct mlamp *m, double t, double v[4][3])
 {
     static const double c[4][2] = {{-0.2, -0.2}, {-0.2, 0.2}, {0.2, 0.2}, {0.2, -0.2}};
-    double a = 40 * t * PI_D / 180;
+    double s = fmin(t / m->t_end, 1), a = 40 * s * PI_D / 180, sx = m->scale ? 1 + s : 1;
     for (int k = 0; k < 4; k++) {
-        double x = c[k][0], y = c[k][1], z = 1.5;
-        v[k][0] = x * cos(a) + z * sin(a) + 1.2 * t;
+        double x = c[k][0] * sx, y = c[k][1], z = 1.5;
+        v[k][0] = x * cos(a) + z * sin(a) + 1.2 * s;
         v[k][1] = y;
         v[k][2] = -x * sin(a) + z * cos(a);
     }
@@ -1039,14 +1047,14 @@ static void mlamp_corners(double t, double v[4][3])
 
 /* The ground pixel value at X: irradiance (polygon = true) or the collapsed
  * light's point value L A cos_l cos_g / r^2, averaged over [0, 1] or taken at t0. */
-static double mlamp_want(const double X[3], bool polygon, bool average)
+static double mlamp_want(const struct mlamp *m, const double X[3], bool polygon, bool average)
 {
     const double n[3] = {0, 0, 1};
     const int N = average ? 4000 : 1;
     double acc = 0;
     for (int k = 0; k < N; k++) {
         double v[4][3];
-        mlamp_corners(average ? (k + 0.5) / N : 0, v);
+        mlamp_corners(m, average ? (k + 0.5) / N : 0, v);
         if (polygon) {
             acc += polygon_irradiance(X, n, (const double(*)[3])v, 4, AREA_L);
             continue;
@@ -1065,29 +1073,30 @@ static double mlamp_want(const double X[3], bool polygon, bool average)
     return RHO / PI_D * acc / N;
 }
 
-Test(effects, time_moving_area_light)
+static void check_moving_lamp(const struct mlamp *m)
 {
     char text[4096], cam[512], lq[512], gq[512];
     cam_directives(&k_mlamp_cam, cam, sizeof cam, NULL);
     quad(lq, sizeof lq, -0.2, 0.2, -0.2, 0.2, 1.5, -1);
     quad(gq, sizeof gq, -50, 50, -50, 50, 0, +1);
     snprintf(text, sizeof text,
-             "%sWorldBegin\nAttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [%g %g %g]\n"
+             "%sTransformTimes 0 %g\nWorldBegin\nAttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [%g %g %g]\n"
              "Material \"diffuse\" \"rgb reflectance\" [0 0 0]\n"
-             "ActiveTransform EndTime\nTranslate 1.2 0 0\nRotate 40 0 1 0\nActiveTransform All\n%sAttributeEnd\n"
+             "ActiveTransform EndTime\nTranslate 1.2 0 0\nRotate 40 0 1 0\n%sActiveTransform All\n%sAttributeEnd\n"
              "Material \"diffuse\" \"rgb reflectance\" [%g %g %g]\n%s",
-             cam, AREA_L, AREA_L, AREA_L, lq, RHO, RHO, RHO, gq);
+             cam, m->t_end, AREA_L, AREA_L, AREA_L, m->scale ? "Scale 2 1 1\n" : "", lq, RHO, RHO, RHO, gq);
     struct drt_scene *s = load(text);
     /* Light samples (area), light samples weighed by MIS against the
      * diffuse bounce that hits the lamp (area + indirect), and the collapsed
-     * lamp (area off): each sampled where the lamp is at the ray's time.
-     * Tolerance 3 sigma of drt's per-pixel standard error (an iid estimate,
-     * above the stratified estimator's error). */
+     * lamp (area off; its radiance kept, exact for rigid motion only): each
+     * sampled where the lamp is at the ray's time.  Tolerance 3 sigma of
+     * drt's per-pixel standard error (an iid estimate, above the stratified
+     * estimator's error). */
     static const struct {
         const char *effects;
         bool polygon;
     } k_case[] = {{"time,area", true}, {"time,area,indirect", true}, {"time", false}};
-    for (size_t c = 0; c < sizeof k_case / sizeof *k_case; c++) {
+    for (size_t c = 0; c < (m->scale ? 2 : 3); c++) {
         struct drt_image img;
         render(s, (struct ropt){.effects = fx(k_case[c].effects), .spp = 1024, .seed = 35, .max_depth = 1}, &img);
         double worst = 0, apart = 0;
@@ -1095,20 +1104,38 @@ Test(effects, time_moving_area_light)
             for (int i = 0; i < img.w; i++) {
                 double X[3];
                 cam_on_plane(&k_mlamp_cam, i + 0.5, j + 0.5, 0, X);
-                double want = mlamp_want(X, k_case[c].polygon, true), frozen = mlamp_want(X, k_case[c].polygon, false);
+                double want = mlamp_want(m, X, k_case[c].polygon, true), frozen = mlamp_want(m, X, k_case[c].polygon, false);
                 double got = val(&img, i, j, 1), sig = sderr(&img, i, j, 1);
                 cr_expect(fabs(got - want) <= 3 * sig + 1e-6 * want,
-                          "%s, pixel (%d,%d): %.6f, want the shutter's mean %.6f (sigma %.2g; frozen at open %.6f)",
-                          k_case[c].effects, i, j, got, want, sig, frozen);
+                          "%s (scale %d, keys 0-%g), pixel (%d,%d): %.6f, want the shutter's mean %.6f (sigma %.2g; "
+                          "frozen at open %.6f)",
+                          k_case[c].effects, m->scale, m->t_end, i, j, got, want, sig, frozen);
                 worst = fmax(worst, fabs(got - want) / sig);
                 apart = fmax(apart, fabs(frozen - want) / sig);
             }
-        cr_log_info("moving lamp, %s: worst |error| %.2f sigma; frozen lamp up to %.0f sigma away; pixel (0,0) %.6f sigma %.2g",
-                    k_case[c].effects, worst, apart, val(&img, 0, 0, 1), sderr(&img, 0, 0, 1));
+        cr_log_info("moving lamp (scale %d, keys 0-%g), %s: worst |error| %.2f sigma; frozen lamp up to %.0f sigma away",
+                    m->scale, m->t_end, k_case[c].effects, worst, apart);
         cr_expect(apart > 20, "the motion changes the answer: %.1f sigma", apart);
         drt_image_free(&img);
     }
     drt_scene_destroy(s);
+}
+
+Test(effects, time_moving_area_light) { check_moving_lamp(&(struct mlamp){false, 1}); }
+
+Test(effects, time_moving_area_light_scaled)
+{
+    /* a non-uniform scale: the pdf's area-measure factor is no longer 1 */
+    check_moving_lamp(&(struct mlamp){true, 1});
+}
+
+Test(effects, time_area_light_stops_inside_the_shutter)
+{
+    /* TransformTimes 0 0.3: Embree moves the lamp by 17 keys over the
+     * shutter, the stop falling between two of them; light samples must
+     * follow the lamp the rays meet (sampled by pbrt's exact motion they sat
+     * off it and its own geometry shadowed them: 5% dark) */
+    check_moving_lamp(&(struct mlamp){false, 0.3});
 }
 
 /* ---- curves (under aa) ------------------------------------------------------- */
@@ -1162,6 +1189,87 @@ static void check_curve(const char *type, const char *extra, double w0, double w
     cr_expect(partial >= W, "the band crosses pixel rows");
     drt_image_free(&img);
     drt_scene_destroy(s);
+}
+
+/* Column sums across a wide straight curve (width 0.3, about 5.5 rows), for
+ * what the coverage test cannot see:
+ *   - a ribbon whose normals lean 60 degrees from the camera is the plane
+ *     z = y tan 60 through the axis: it hides |5 q / (1 - q tan 60)| <=
+ *     (w/2) cos 60, q = sy tan(fov/2), i.e. q in [-c/(5 - c k), c/(5 + c k)]
+ *     with c = (w/2) cos 60, k = tan 60 (either sign of the lean gives the
+ *     same length); the column's sum of 1 - pixel is that many rows;
+ *   - a white "cylinder" lit from the camera (a distant light behind it):
+ *     pbrt turns the ray-facing normal by theta = 90 (2v - 1) degrees across
+ *     the ribbon, towards the edge, where 2v - 1 = s = D / (w/2) is the
+ *     ray's signed distance from the axis.  With the light along -z and the
+ *     ray's d = (., q, 1), n . wi = (cos theta + |q| sin |theta|) /
+ *     sqrt(1 + q^2); the column's sum is rho L / pi times its integral over
+ *     the rows (midpoint rule), about 2/pi of the band's height (a true tube
+ *     would give pi/4, a flat ribbon 1). */
+Test(effects, curve_ribbon_leans_and_cylinder_shades_as_pbrt)
+{
+    const int W = 16, N = 256;
+    const double fov = 10, t = tan(fov * PI_D / 360), w = 0.3, rho = 0.9, L = 2;
+    for (int k = 0; k < 2; k++) {
+        char text[2048], em[512];
+        quad(em, sizeof em, -50, 50, -50, 50, 5, -1);
+        if (k == 0)
+            snprintf(text, sizeof text,
+                     "LookAt 0 0 -5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [%g]\n"
+                     "Film \"rgb\" \"integer xresolution\" [%d] \"integer yresolution\" [%d]\nPixelFilter \"box\"\n"
+                     "WorldBegin\nAttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [1 1 1]\n%sAttributeEnd\n"
+                     "Material \"diffuse\" \"rgb reflectance\" [0 0 0]\n"
+                     "Shape \"curve\" \"point3 P\" [-10 0 0  -3.3333333333 0 0  3.3333333333 0 0  10 0 0] "
+                     "\"float width\" %g \"string type\" \"ribbon\" \"normal N\" [0 0.8660254 -0.5  0 0.8660254 -0.5]\n",
+                     fov, W, W, em, w);
+        else
+            snprintf(text, sizeof text,
+                     "LookAt 0 0 -5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [%g]\n"
+                     "Film \"rgb\" \"integer xresolution\" [%d] \"integer yresolution\" [%d]\nPixelFilter \"box\"\n"
+                     "WorldBegin\nLightSource \"distant\" \"point3 from\" [0 0 -1] \"point3 to\" [0 0 0] "
+                     "\"rgb L\" [%g %g %g]\nMaterial \"diffuse\" \"rgb reflectance\" [%g %g %g]\n"
+                     "Shape \"curve\" \"point3 P\" [-10 0 0  -3.3333333333 0 0  3.3333333333 0 0  10 0 0] "
+                     "\"float width\" %g \"string type\" \"cylinder\"\n",
+                     fov, W, W, L, L, L, rho, rho, rho, w);
+        struct drt_scene *s = load(text);
+        struct drt_image img;
+        render(s, (struct ropt){.effects = fx(k == 0 ? "aa" : "aa,area"), .spp = N, .seed = 43}, &img);
+        double rows;
+        if (k == 0) {
+            double c = w / 2 * 0.5, kk = tan(60 * PI_D / 180);
+            rows = W / 2.0 * (c / (5 - c * kk) + c / (5 + c * kk)) / t;
+        } else {
+            rows = W / 2.0 * 2 * ((w / 2) / sqrt(25 - w * w / 4)) / t;
+        }
+        double want = rows;
+        if (k == 1) {
+            const int n = 20000;
+            double acc = 0;
+            for (int m = 0; m < n; m++) {
+                double ry = W * (m + 0.5) / n, q = (1 - 2 * ry / W) * t, D = 5 * q / sqrt(1 + q * q);
+                double sd = fabs(D) / (w / 2), th = sd * PI_D / 2;
+                if (sd <= 1)
+                    acc += fmax(0, (cos(th) + fabs(q) * sin(th)) / sqrt(1 + q * q));
+            }
+            want = rho * L / PI_D * acc * W / n;
+            cr_log_info("cylinder: mean cos over the band %.5f (2/pi = %.5f)", acc * W / n / rows, 2 / PI_D);
+        }
+        /* each column: two edges, each cutting one row of the 16 x 16 strata
+         * (var <= 2 x 16 / (4 N^2)), times the pixel's largest value */
+        double tol = 3 * sqrt(2 * 16.0 / (4.0 * N * N)) * (k == 0 ? 1 : rho * L / PI_D);
+        for (int i = 0; i < W; i++) {
+            double sum = 0;
+            for (int j = 0; j < W; j++)
+                sum += k == 0 ? 1 - val(&img, i, j, 0) : val(&img, i, j, 0);
+            cr_expect(fabs(sum - want) <= tol, "%s column %d: sum %.5f, want %.5f (tol %.4f)",
+                      k == 0 ? "leaning ribbon: covered rows" : "cylinder: radiance", i, sum, want, tol);
+            if (i == W / 2)
+                cr_log_info("%s: column sum %.5f, want %.5f (tol %.4f)", k == 0 ? "leaning ribbon" : "cylinder", sum,
+                            want, tol);
+        }
+        drt_image_free(&img);
+        drt_scene_destroy(s);
+    }
 }
 
 Test(effects, curve_flat_covers_its_width) { check_curve("flat", NULL, 0.07, 0.07); }

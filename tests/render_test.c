@@ -392,9 +392,10 @@ static double fresnel_unpolarised(double cos_i, double eta)
 
 Test(render, thin_dielectric_reflects_and_passes_its_inner_series)
 {
-    /* A thin sheet of eta 1.5 at z = 0 between a lamp of L 2 below (z = -1,
-     * facing up) and a lamp of L 3 above (z = 10, facing down), seen from
-     * angle theta.  Light inside the sheet bounces between its faces, so the
+    /* A thin sheet of eta 1.5 at z = 0 between a small lamp of L 2 below
+     * (0.04 wide at z = -1, facing up, centred where the undeflected ray
+     * comes out: y = tan theta, so a refracted ray would miss it) and a lamp
+     * of L 3 above (z = 10, facing down), seen from angle theta.  Light inside the sheet bounces between its faces, so the
      * sheet reflects R = F + (1-F)^2 F / (1 - F^2) (= 2F / (1+F)) and passes
      * T = 1 - R straight through, F the unpolarised Fresnel at theta (pbrt-v4's
      * ThinDielectricBxDF): the pixel reads 3 R + 2 T. */
@@ -408,14 +409,14 @@ Test(render, thin_dielectric_reflects_and_passes_its_inner_series)
                  "Integrator \"whitted\" \"integer maxdepth\" [3]\n"
                  "WorldBegin\nAttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [2 2 2]\n"
                  "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" "
-                 "[-500 -500 -1  500 -500 -1  500 500 -1  -500 500 -1]\nAttributeEnd\n"
+                 "[-0.02 %.9g -1  0.02 %.9g -1  0.02 %.9g -1  -0.02 %.9g -1]\nAttributeEnd\n"
                  "AttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [3 3 3]\n"
                  "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" "
                  "[-500 -500 10  -500 500 10  500 500 10  500 -500 10]\nAttributeEnd\n"
                  "Material \"thindielectric\" \"float eta\" %g\n"
                  "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3] \"point3 P\" "
                  "[-20 -20 0  20 -20 0  20 20 0  -20 20 0]\n",
-                 -5 * sin(th), 5 * cos(th), eta);
+                 -5 * sin(th), 5 * cos(th), tan(th) - 0.02, tan(th) - 0.02, tan(th) + 0.02, tan(th) + 0.02, eta);
         struct drt_scene *s = load(text);
         struct drt_image img;
         render(s, 0, 1, 1, NULL, &img);
