@@ -130,12 +130,23 @@ static void draw(const struct ctx *c, struct drt_sample_key key, int e, int dept
     drt_sampler_draw(c->sampler, c->sampler_state, key, dim, fx->ndims, u);
 }
 
+/* Veach's power heuristic a^2 / (a^2 + b^2), written as a ratio of the
+ * smaller pdf to the larger so that no square overflows (pdfs of 1e20 and
+ * more come from huge or grazing emitters). */
 static inline float power_heuristic(float a, float b)
 {
-    if (isinf(a))
+    if (!(a > 0))
+        return 0;
+    if (!(b > 0))
         return 1;
-    float a2 = a * a, b2 = b * b;
-    return a2 + b2 > 0 ? a2 / (a2 + b2) : 0;
+    if (isinf(a))
+        return isinf(b) ? 0.5f : 1;
+    if (a >= b) {
+        float r = b / a;
+        return 1 / (1 + r * r);
+    }
+    float r = a / b;
+    return r * r / (1 + r * r);
 }
 
 /* The scatter effect sampling lobe l, or -1 when the lobe is collapsed. */

@@ -996,3 +996,18 @@ Test(render, diffuse_transmission_white_furnace)
     drt_image_free(&img);
     drt_scene_destroy(s);
 }
+
+Test(render, huge_lamp_pdfs_do_not_overflow_the_power_heuristic)
+{
+    /* A hostile-input find: light pdfs near 1e20 from a lamp 4e9 wide; MIS
+     * squared them into inf / inf.  Every sample must be finite. */
+    struct drt_scene *s = NULL;
+    struct drt_diag d = {0};
+    cr_assert_eq(drt_scene_load("tests/data/hostile_huge_lamp.pbrt", &s, &d), DRT_OK, "%s:%d:%d: %s", d.file, d.line,
+                 d.col, d.msg);
+    uint64_t fx = (uint64_t)1 << drt_effect_find("area") | (uint64_t)1 << drt_effect_find("glossy");
+    struct drt_image img;
+    render(s, fx, 2, 1, "sobol", &img);
+    drt_image_free(&img);
+    drt_scene_destroy(s);
+}
