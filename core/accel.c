@@ -369,10 +369,7 @@ static int add_shape(struct drt_accel *a, struct level *lv, int shape, const str
             return -1;
         }
         /* Widths are the object's; a transform scales them by its mean scale */
-        const float(*x)[4] = space_from_obj->m;
-        float det = x[0][0] * (x[1][1] * x[2][2] - x[1][2] * x[2][1]) - x[0][1] * (x[1][0] * x[2][2] - x[1][2] * x[2][0]) +
-                    x[0][2] * (x[1][0] * x[2][1] - x[1][1] * x[2][0]);
-        float scale = cbrtf(fabsf(det));
+        float scale = (float)cbrt(fabs(drt_xform_det3(space_from_obj)));
         for (uint32_t c = 0; c < sh->ncurves; c++) {
             I[c] = 4 * c;
             float w0 = sh->curve_w[2 * c], w1 = sh->curve_w[2 * c + 1];
@@ -573,8 +570,6 @@ static drt_status add_instance(struct drt_accel *a, int child, const struct drt_
     return DRT_OK;
 }
 
-static bool anim_moves(const struct drt_anim_xform *ax) { return ax->animated && !drt_xform_equal(&ax->x[0], &ax->x[1]); }
-
 static void set_user_ptrs(struct drt_accel *a)
 {
     for (int l = 0; l < a->nlevels; l++) {
@@ -650,7 +645,7 @@ drt_status drt_accel_create(const struct drt_scene *scene, const struct drt_acce
                 st = DRT_ERR_NOMEM;
             continue;
         }
-        bool moving = motion && anim_moves(&sh->world_from_object);
+        bool moving = motion && drt_anim_xform_moves(&sh->world_from_object);
         if (moving || sh->kind == DRT_SHAPE_CURVE) {
             /* In object space under an instance: a moving shape, and a curve,
              * which Embree (as pbrt) then intersects in its object space, so
@@ -678,7 +673,7 @@ drt_status drt_accel_create(const struct drt_scene *scene, const struct drt_acce
         int child = in->object >= 0 && in->object < scene->nobjects ? obj_level[in->object] : -1;
         if (child < 0)
             continue; /* an empty object */
-        st = add_instance(a, child, &in->world_from_instance, motion && anim_moves(&in->world_from_instance));
+        st = add_instance(a, child, &in->world_from_instance, motion && drt_anim_xform_moves(&in->world_from_instance));
     }
     free(obj_level);
     if (st != DRT_OK)

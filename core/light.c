@@ -17,13 +17,11 @@ static drt_status build_area(const struct drt_scene *scene, const struct drt_are
 {
     const struct drt_shape *sh = &scene->shapes[al->shape];
     struct drt_xform x = drt_anim_xform_at(&sh->world_from_object, scene->camera.shutteropen);
-    float det3 = x.m[0][0] * (x.m[1][1] * x.m[2][2] - x.m[1][2] * x.m[2][1]) -
-                 x.m[0][1] * (x.m[1][0] * x.m[2][2] - x.m[1][2] * x.m[2][0]) +
-                 x.m[0][2] * (x.m[1][0] * x.m[2][1] - x.m[1][1] * x.m[2][0]);
+    float det3 = (float)drt_xform_det3(&x);
     float scale = cbrtf(fabsf(det3)); /* exact for uniform scales */
     l->type = DRT_LT_AREA;
     const struct drt_anim_xform *ax = &sh->world_from_object;
-    if (sh->object < 0 && ax->animated && !drt_xform_equal(&ax->x[0], &ax->x[1])) {
+    if (sh->object < 0 && drt_anim_xform_moves(ax)) {
         l->motion = ax;
         l->open_from_world = drt_xform_inverse(&x);
     }

@@ -2511,8 +2511,8 @@ static drt_status new_shape(struct parser *P, enum drt_shape_kind kind, struct d
     sh->alpha = P->shape_alpha;
     sh->alpha_tex = P->shape_alpha_tex;
     if (kind != DRT_SHAPE_MESH && (sh->alpha_tex >= 0 || (sh->alpha > 0 && sh->alpha < 1))) {
-        warnf(P->shape_alpha_loc, "an \"alpha\" texture or fraction cuts out triangle meshes only; this quadric is "
-                                  "opaque (alpha 0 hides it)");
+        warnf(P->shape_alpha_loc, "an \"alpha\" texture or fraction cuts out triangle meshes only; this %s is "
+                                  "opaque (alpha 0 hides it)", kind == DRT_SHAPE_CURVE ? "curve" : "quadric");
         sh->alpha_tex = -1;
         sh->alpha = 1;
     }

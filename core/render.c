@@ -234,9 +234,7 @@ static bool light_moved(const struct ctx *c, const struct drt_light *l, float ti
 static float moved_pdf(const struct drt_xform *D, float pdf, drt_vec3 pf, drt_vec3 qf, drt_vec3 nqf, drt_vec3 p,
                        drt_vec3 q)
 {
-    const float (*m)[4] = D->m;
-    float det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-                m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    float det = (float)drt_xform_det3(D);
     drt_vec3 nw = drt_xform_normal(D, nqf);
     drt_vec3 vf = drt_sub(qf, pf), v = drt_sub(q, p);
     float J = fabsf(det) * drt_length(nw);

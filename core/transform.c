@@ -294,13 +294,20 @@ static double det3(double m[3][3])
            m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
 }
 
-bool drt_xform_swaps_handedness(const struct drt_xform *a)
+double drt_xform_det3(const struct drt_xform *a)
 {
     double m[3][3];
     for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j)
             m[i][j] = a->m[i][j];
-    return det3(m) < 0;
+    return det3(m);
+}
+
+bool drt_xform_swaps_handedness(const struct drt_xform *a) { return drt_xform_det3(a) < 0; }
+
+bool drt_anim_xform_moves(const struct drt_anim_xform *a)
+{
+    return a->animated && !drt_xform_equal(&a->x[0], &a->x[1]);
 }
 
 drt_vec3 drt_xform_point(const struct drt_xform *a, drt_vec3 p)

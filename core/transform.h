@@ -37,7 +37,9 @@ struct drt_xform drt_xform_mul(const struct drt_xform *a, const struct drt_xform
 struct drt_xform drt_xform_inverse(const struct drt_xform *a);
 bool drt_xform_is_identity(const struct drt_xform *a);
 bool drt_xform_equal(const struct drt_xform *a, const struct drt_xform *b);
-/* True when the 3x3 part's determinant is negative (handedness flips). */
+/* The determinant of the 3x3 part (the volume scale), and whether it is
+ * negative (handedness flips). */
+double drt_xform_det3(const struct drt_xform *a);
 bool drt_xform_swaps_handedness(const struct drt_xform *a);
 
 drt_vec3 drt_xform_point(const struct drt_xform *a, drt_vec3 p);
@@ -56,5 +58,7 @@ void drt_xform_decompose(const struct drt_xform *a, struct drt_xform_parts *out)
  * translation linearly, rotation by quaternion slerp, scale linearly. */
 struct drt_xform drt_anim_xform_at(const struct drt_anim_xform *a, float time);
 struct drt_anim_xform drt_anim_xform_static(const struct drt_xform *x);
+/* Animated with two different keys: it really moves. */
+bool drt_anim_xform_moves(const struct drt_anim_xform *a);
 
 #endif

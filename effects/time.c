@@ -32,19 +32,17 @@ static void camera(const void *state, const float *u, struct drt_camera_sample *
     cs->time = s->open + u[0] * (s->close - s->open);
 }
 
-static bool moves(const struct drt_anim_xform *a) { return a->animated && !drt_xform_equal(&a->x[0], &a->x[1]); }
-
 static bool wanted(const struct drt_scene *s)
 {
     if (!(s->camera.shutterclose > s->camera.shutteropen))
         return false;
-    if (moves(&s->camera.world_from_camera))
+    if (drt_anim_xform_moves(&s->camera.world_from_camera))
         return true;
     for (int i = 0; i < s->nshapes; i++)
-        if (moves(&s->shapes[i].world_from_object))
+        if (drt_anim_xform_moves(&s->shapes[i].world_from_object))
             return true;
     for (int i = 0; i < s->ninstances; i++)
-        if (moves(&s->instances[i].world_from_instance))
+        if (drt_anim_xform_moves(&s->instances[i].world_from_instance))
             return true;
     return false;
 }
