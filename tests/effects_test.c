@@ -1149,21 +1149,38 @@ Test(effects, time_area_light_stops_inside_the_shutter)
  * |sy tan| <= a = (w/2) / sqrt(25 - w^2/4).  A ribbon whose normals face the
  * camera is the plane band |y| <= w/2 at z = 0: |sy tan| <= w/10.  Each
  * pixel reads 1 minus the share of its rows inside that band. */
-static void check_curve(const char *type, const char *extra, double w0, double w1)
+#define CURVE_W 16
+#define CURVE_FOV 10.0
+
+/* The straight curve's scene: `lit` = false puts a black curve in front of
+ * the emitter, true a diffuse one of albedo rho under a distant light of L
+ * from the camera; params are the curve's own parameters. */
+static struct drt_scene *curve_scene(bool lit, double rho, double L, const char *params)
 {
-    const int W = 16, N = 256;
-    const double fov = 10, t = tan(fov * PI_D / 360);
-    char text[2048], em[512];
+    char text[3072], em[512], light[1024];
     quad(em, sizeof em, -50, 50, -50, 50, 5, -1);
+    if (lit)
+        snprintf(light, sizeof light,
+                 "LightSource \"distant\" \"point3 from\" [0 0 -1] \"point3 to\" [0 0 0] \"rgb L\" [%g %g %g]\n", L, L, L);
+    else
+        snprintf(light, sizeof light, "AttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [1 1 1]\n%sAttributeEnd\n", em);
     snprintf(text, sizeof text,
              "LookAt 0 0 -5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [%g]\n"
              "Film \"rgb\" \"integer xresolution\" [%d] \"integer yresolution\" [%d]\nPixelFilter \"box\"\n"
-             "WorldBegin\nAttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [1 1 1]\n%sAttributeEnd\n"
-             "Material \"diffuse\" \"rgb reflectance\" [0 0 0]\n"
-             "Shape \"curve\" \"point3 P\" [-10 0 0  -3.3333333333 0 0  3.3333333333 0 0  10 0 0] "
-             "\"float width0\" %g \"float width1\" %g \"string type\" \"%s\" %s\n",
-             fov, W, W, em, w0, w1, type, extra ? extra : "");
-    struct drt_scene *s = load(text);
+             "WorldBegin\n%sMaterial \"diffuse\" \"rgb reflectance\" [%g %g %g]\n"
+             "Shape \"curve\" \"point3 P\" [-10 0 0  -3.3333333333 0 0  3.3333333333 0 0  10 0 0] %s\n",
+             CURVE_FOV, CURVE_W, CURVE_W, light, rho, rho, rho, params);
+    return load(text);
+}
+
+static void check_curve(const char *type, const char *extra, double w0, double w1)
+{
+    const int W = CURVE_W, N = 256;
+    const double t = tan(CURVE_FOV * PI_D / 360);
+    char params[512];
+    snprintf(params, sizeof params, "\"float width0\" %g \"float width1\" %g \"string type\" \"%s\" %s", w0, w1, type,
+             extra ? extra : "");
+    struct drt_scene *s = curve_scene(false, 0, 0, params);
     struct drt_image img;
     render(s, (struct ropt){.effects = fx("aa"), .spp = N, .seed = 41}, &img);
     /* stratified 16 x 16: each of the band's two edges cuts one row of strata,
@@ -1208,30 +1225,14 @@ static void check_curve(const char *type, const char *extra, double w0, double w
  *     would give pi/4, a flat ribbon 1). */
 Test(effects, curve_ribbon_leans_and_cylinder_shades_as_pbrt)
 {
-    const int W = 16, N = 256;
-    const double fov = 10, t = tan(fov * PI_D / 360), w = 0.3, rho = 0.9, L = 2;
+    const int W = CURVE_W, N = 256;
+    const double t = tan(CURVE_FOV * PI_D / 360), w = 0.3, rho = 0.9, L = 2;
     for (int k = 0; k < 2; k++) {
-        char text[2048], em[512];
-        quad(em, sizeof em, -50, 50, -50, 50, 5, -1);
-        if (k == 0)
-            snprintf(text, sizeof text,
-                     "LookAt 0 0 -5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [%g]\n"
-                     "Film \"rgb\" \"integer xresolution\" [%d] \"integer yresolution\" [%d]\nPixelFilter \"box\"\n"
-                     "WorldBegin\nAttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [1 1 1]\n%sAttributeEnd\n"
-                     "Material \"diffuse\" \"rgb reflectance\" [0 0 0]\n"
-                     "Shape \"curve\" \"point3 P\" [-10 0 0  -3.3333333333 0 0  3.3333333333 0 0  10 0 0] "
-                     "\"float width\" %g \"string type\" \"ribbon\" \"normal N\" [0 0.8660254 -0.5  0 0.8660254 -0.5]\n",
-                     fov, W, W, em, w);
-        else
-            snprintf(text, sizeof text,
-                     "LookAt 0 0 -5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [%g]\n"
-                     "Film \"rgb\" \"integer xresolution\" [%d] \"integer yresolution\" [%d]\nPixelFilter \"box\"\n"
-                     "WorldBegin\nLightSource \"distant\" \"point3 from\" [0 0 -1] \"point3 to\" [0 0 0] "
-                     "\"rgb L\" [%g %g %g]\nMaterial \"diffuse\" \"rgb reflectance\" [%g %g %g]\n"
-                     "Shape \"curve\" \"point3 P\" [-10 0 0  -3.3333333333 0 0  3.3333333333 0 0  10 0 0] "
-                     "\"float width\" %g \"string type\" \"cylinder\"\n",
-                     fov, W, W, L, L, L, rho, rho, rho, w);
-        struct drt_scene *s = load(text);
+        char params[512];
+        snprintf(params, sizeof params, "\"float width\" %g %s", w,
+                 k == 0 ? "\"string type\" \"ribbon\" \"normal N\" [0 0.8660254 -0.5  0 0.8660254 -0.5]"
+                        : "\"string type\" \"cylinder\"");
+        struct drt_scene *s = curve_scene(k == 1, rho, L, params);
         struct drt_image img;
         render(s, (struct ropt){.effects = fx(k == 0 ? "aa" : "aa,area"), .spp = N, .seed = 43}, &img);
         double rows;
