@@ -1096,14 +1096,29 @@ bool drt_accel_shape_motion(const struct drt_accel *a, int shape, float time, st
 {
     if (shape < 0 || shape >= a->scene->nshapes || a->shape_top[shape] < 0)
         return false;
-    float m[12], x[4][4] = {{0}};
+    float m[12];
     rtcGetGeometryTransform(a->top[a->shape_top[shape]].inst, embree_time(a, time), RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR,
                             m);
-    for (int c = 0; c < 4; c++)
-        for (int r = 0; r < 3; r++)
-            x[r][c] = m[c * 3 + r];
-    x[3][3] = 1;
-    return drt_xform_from_matrix((const float(*)[4])x, world_from_object);
+    /* An affine map: its inverse from the 3x3 part's cofactors */
+    drt_vec3 c0 = drt_v3(m[0], m[1], m[2]), c1 = drt_v3(m[3], m[4], m[5]), c2 = drt_v3(m[6], m[7], m[8]);
+    drt_vec3 r0 = drt_cross(c1, c2), r1 = drt_cross(c2, c0), r2 = drt_cross(c0, c1);
+    float det = drt_dot(c0, r0);
+    if (!(fabsf(det) > 0) || !isfinite(det))
+        return false;
+    struct drt_xform *x = world_from_object;
+    memset(x, 0, sizeof *x);
+    drt_vec3 rows[3] = {drt_mul(r0, 1 / det), drt_mul(r1, 1 / det), drt_mul(r2, 1 / det)};
+    drt_vec3 t = drt_v3(m[9], m[10], m[11]);
+    for (int r = 0; r < 3; r++) {
+        for (int c = 0; c < 4; c++)
+            x->m[r][c] = m[c * 3 + r];
+        x->inv[r][0] = rows[r].x;
+        x->inv[r][1] = rows[r].y;
+        x->inv[r][2] = rows[r].z;
+        x->inv[r][3] = -drt_dot(rows[r], t);
+    }
+    x->m[3][3] = x->inv[3][3] = 1;
+    return true;
 }
 
 void drt_accel_info(char *buf, int len)

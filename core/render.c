@@ -224,10 +224,42 @@ static drt_rgb escaped(const struct ctx *c, const struct drt_ray *ray, const str
  * distance) and the collapsed light's approximation otherwise. */
 static bool light_moved(const struct ctx *c, const struct drt_light *l, float time, struct drt_xform *D)
 {
-    struct drt_xform x;
-    if (!c->motion || !l->motion || !drt_accel_shape_motion(c->accel, l->shape, time, &x))
+    if (!c->motion || !l->motion)
         return false;
-    *D = drt_xform_mul(&x, &l->open_from_world);
+    /* A path keeps its time, so its light samples and pdfs ask again and
+     * again: a small per-thread memo of (light, time) -> D (pure, so it
+     * never changes a result). */
+    enum { SLOTS = 4 };
+    static _Thread_local struct {
+        const struct drt_light *l;
+        const struct drt_accel *a;
+        float time;
+        struct drt_xform D;
+    } memo[SLOTS];
+    static _Thread_local unsigned next;
+    for (int i = 0; i < SLOTS; i++)
+        if (memo[i].l == l && memo[i].a == c->accel && memo[i].time == time) {
+            *D = memo[i].D;
+            return true;
+        }
+    struct drt_xform x;
+    if (!drt_accel_shape_motion(c->accel, l->shape, time, &x))
+        return false;
+    /* D = x open_from_world, both affine: in float, the inverse too */
+    memset(D, 0, sizeof *D);
+    const struct drt_xform *o = &l->open_from_world;
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 4; c++) {
+            D->m[r][c] = x.m[r][0] * o->m[0][c] + x.m[r][1] * o->m[1][c] + x.m[r][2] * o->m[2][c] + (c == 3 ? x.m[r][3] : 0);
+            D->inv[r][c] = o->inv[r][0] * x.inv[0][c] + o->inv[r][1] * x.inv[1][c] + o->inv[r][2] * x.inv[2][c] +
+                           (c == 3 ? o->inv[r][3] : 0);
+        }
+    D->m[3][3] = D->inv[3][3] = 1;
+    unsigned i = next++ % SLOTS;
+    memo[i].l = l;
+    memo[i].a = c->accel;
+    memo[i].time = time;
+    memo[i].D = *D;
     return true;
 }
 
