@@ -827,24 +827,36 @@ static drt_vec3 m34_point(const float m[12], drt_vec3 p)
     return drt_v3(m[0] * p.x + m[3] * p.y + m[6] * p.z + m[9], m[1] * p.x + m[4] * p.y + m[7] * p.z + m[10],
                   m[2] * p.x + m[5] * p.y + m[8] * p.z + m[11]);
 }
+/* The rows r of the 3x3 part's cofactor matrix (det times its inverse) and
+ * the determinant. */
+static float m34_cofactors(const float m[12], drt_vec3 r[3])
+{
+    drt_vec3 c0 = drt_v3(m[0], m[1], m[2]), c1 = drt_v3(m[3], m[4], m[5]), c2 = drt_v3(m[6], m[7], m[8]);
+    r[0] = drt_cross(c1, c2);
+    r[1] = drt_cross(c2, c0);
+    r[2] = drt_cross(c0, c1);
+    return drt_dot(c0, r[0]);
+}
 /* Normals transform by the inverse transpose: the cofactor matrix (up to a positive scale when det > 0). */
 static drt_vec3 m34_normal(const float m[12], drt_vec3 n)
 {
-    drt_vec3 c0 = drt_v3(m[0], m[1], m[2]), c1 = drt_v3(m[3], m[4], m[5]), c2 = drt_v3(m[6], m[7], m[8]);
-    drt_vec3 r0 = drt_cross(c1, c2), r1 = drt_cross(c2, c0), r2 = drt_cross(c0, c1);
-    float det = drt_dot(c0, r0);
-    drt_vec3 w = drt_add(drt_add(drt_mul(r0, n.x), drt_mul(r1, n.y)), drt_mul(r2, n.z));
+    drt_vec3 r[3];
+    float det = m34_cofactors(m, r);
+    drt_vec3 w = drt_add(drt_add(drt_mul(r[0], n.x), drt_mul(r[1], n.y)), drt_mul(r[2], n.z));
     return det < 0 ? drt_neg(w) : w;
+}
+/* The inverse of m applied to a vector (a point less the translation). */
+static drt_vec3 m34_inv_vector(const float m[12], drt_vec3 v)
+{
+    drt_vec3 r[3];
+    float det = m34_cofactors(m, r);
+    if (det == 0)
+        return v;
+    return drt_mul(drt_v3(drt_dot(r[0], v), drt_dot(r[1], v), drt_dot(r[2], v)), 1 / det);
 }
 static drt_vec3 m34_inv_point(const float m[12], drt_vec3 p)
 {
-    drt_vec3 c0 = drt_v3(m[0], m[1], m[2]), c1 = drt_v3(m[3], m[4], m[5]), c2 = drt_v3(m[6], m[7], m[8]);
-    drt_vec3 q = drt_sub(p, drt_v3(m[9], m[10], m[11]));
-    drt_vec3 r0 = drt_cross(c1, c2), r1 = drt_cross(c2, c0), r2 = drt_cross(c0, c1);
-    float det = drt_dot(c0, r0);
-    if (det == 0)
-        return q;
-    return drt_mul(drt_v3(drt_dot(r0, q), drt_dot(r1, q), drt_dot(r2, q)), 1 / det);
+    return m34_inv_vector(m, drt_sub(p, drt_v3(m[9], m[10], m[11])));
 }
 
 /* The geometry a hit is on, and for an instance (true) its transform at the ray's time. */
@@ -914,7 +926,7 @@ static void curve_frame(const struct geom *g, const struct drt_isect *h, drt_vec
 /* The ray direction in the holding scene's space. */
 static drt_vec3 holding_dir(bool inst, const float m[12], const struct drt_ray *r)
 {
-    return inst ? drt_sub(m34_inv_point(m, drt_add(r->o, r->d)), m34_inv_point(m, r->o)) : r->d;
+    return inst ? m34_inv_vector(m, r->d) : r->d;
 }
 
 void drt_accel_surface(const struct drt_accel *a, const struct drt_ray *r, const struct drt_isect *h,
@@ -1100,14 +1112,14 @@ bool drt_accel_shape_motion(const struct drt_accel *a, int shape, float time, st
     rtcGetGeometryTransform(a->top[a->shape_top[shape]].inst, embree_time(a, time), RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR,
                             m);
     /* An affine map: its inverse from the 3x3 part's cofactors */
-    drt_vec3 c0 = drt_v3(m[0], m[1], m[2]), c1 = drt_v3(m[3], m[4], m[5]), c2 = drt_v3(m[6], m[7], m[8]);
-    drt_vec3 r0 = drt_cross(c1, c2), r1 = drt_cross(c2, c0), r2 = drt_cross(c0, c1);
-    float det = drt_dot(c0, r0);
+    drt_vec3 rows[3];
+    float det = m34_cofactors(m, rows);
     if (!(fabsf(det) > 0) || !isfinite(det))
         return false;
     struct drt_xform *x = world_from_object;
     memset(x, 0, sizeof *x);
-    drt_vec3 rows[3] = {drt_mul(r0, 1 / det), drt_mul(r1, 1 / det), drt_mul(r2, 1 / det)};
+    for (int k = 0; k < 3; k++)
+        rows[k] = drt_mul(rows[k], 1 / det);
     drt_vec3 t = drt_v3(m[9], m[10], m[11]);
     for (int r = 0; r < 3; r++) {
         for (int c = 0; c < 4; c++)

@@ -37,13 +37,6 @@ static uint64_t hash_dirs(drt_vec3 a, drt_vec3 b)
     return h;
 }
 
-static inline float power_heuristic(float a, float b)
-{
-    if (isinf(a * a))
-        return 1;
-    float a2 = a * a, b2 = b * b;
-    return a2 + b2 > 0 ? a2 / (a2 + b2) : 0;
-}
 
 static inline bool same_side(drt_vec3 a, drt_vec3 b) { return a.z * b.z > 0; }
 
@@ -70,18 +63,10 @@ struct sample {
  * eta'^2, importance transport (the exit's presample) does not. */
 static float iface_f(const struct iface *t, drt_vec3 wo, drt_vec3 wi, bool radiance)
 {
-    float etap;
-    drt_vec3 wm;
-    if (t->smooth || !drt_dielectric_half(wo, wi, t->eta, &wm, &etap))
+    if (t->smooth)
         return 0;
-    bool reflect = same_side(wo, wi);
-    float F = drt_fresnel_dielectric(drt_dot(wo, wm), t->eta);
-    float D = drt_ggx_d(wm, t->ax, t->ay), G = drt_ggx_g(wo, wi, t->ax, t->ay);
-    if (reflect)
-        return drt_ggx_ratio(D * G * F, fabsf(4 * wi.z * wo.z));
-    float denom = drt_sqr(drt_dot(wi, wm) + drt_dot(wo, wm) / etap) * wi.z * wo.z;
-    float ft = drt_ggx_ratio(D * (1 - F) * G * fabsf(drt_dot(wi, wm) * drt_dot(wo, wm)), fabsf(denom));
-    return radiance ? ft / (etap * etap) : ft;
+    float etap, f = drt_rough_dielectric_f(wo, wi, t->eta, t->ax, t->ay, &etap);
+    return radiance && !same_side(wo, wi) && f > 0 ? f / (etap * etap) : f;
 }
 
 static float iface_pdf(const struct iface *t, drt_vec3 wo, drt_vec3 wi, int flags)
@@ -258,7 +243,7 @@ drt_rgb drt_layered_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi)
         }
         /* At the base: out along the presampled exit, then on */
         if (!bot.specular) {
-            float wt = top.smooth ? 1 : power_heuristic(wis.pdf, base_pdf(&bot, drt_neg(w), drt_neg(wis.wi)));
+            float wt = top.smooth ? 1 : drt_power_heuristic(wis.pdf, base_pdf(&bot, drt_neg(w), drt_neg(wis.wi)));
             drt_rgb fb = base_f(&bot, drt_neg(w), drt_neg(wis.wi));
             f = drt_rgb_madd(f, beta, drt_rgb_scale(drt_rgb_mul(fb, wis.f),
                                                     fabsf(wis.wi.z) * wt * tr(thick, wis.wi) / wis.pdf));
@@ -271,7 +256,7 @@ drt_rgb drt_layered_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi)
         if (!top.smooth) {
             float fexit = iface_f(&top, drt_neg(w), wi, true);
             if (fexit > 0) {
-                float wt = bot.specular ? 1 : power_heuristic(bs.pdf, iface_pdf(&top, drt_neg(w), wi, TRANSMIT));
+                float wt = bot.specular ? 1 : drt_power_heuristic(bs.pdf, iface_pdf(&top, drt_neg(w), wi, TRANSMIT));
                 f = drt_rgb_madd(f, beta, drt_rgb_all(tr(thick, bs.wi) * fexit * wt));
             }
         }

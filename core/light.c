@@ -20,9 +20,8 @@ static drt_status build_area(const struct drt_scene *scene, const struct drt_are
     float det3 = (float)drt_xform_det3(&x);
     float scale = cbrtf(fabsf(det3)); /* exact for uniform scales */
     l->type = DRT_LT_AREA;
-    const struct drt_anim_xform *ax = &sh->world_from_object;
-    if (sh->object < 0 && drt_anim_xform_moves(ax)) {
-        l->motion = ax;
+    if (sh->object < 0 && drt_anim_xform_moves(&sh->world_from_object)) {
+        l->moving = true;
         l->open_from_world = drt_xform_inverse(&x);
     }
     l->L = al->L;

@@ -46,8 +46,8 @@ struct drt_light {
     const float *tri_an;    /* 3 floats per triangle: A_i n_i */
     /* A moving emitter (its shape's transform animated): the geometry above
      * is frozen at shutter open, and the renderer carries it to a ray's time
-     * (core/render.c).  NULL when it does not move. */
-    const struct drt_anim_xform *motion;
+     * (core/render.c). */
+    bool moving;
     struct drt_xform open_from_world;  /* the inverse of world_from_object at shutter open */
 
     /* Infinite lights with an environment map (scene-owned pixels); I is

@@ -419,19 +419,11 @@ static drt_rgb ggx_reflect_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi,
 
 static drt_rgb dielectric_f(const struct drt_lobe *l, drt_vec3 wo, drt_vec3 wi)
 {
-    float co = wo.z, ci = wi.z, etap;
-    drt_vec3 wm;
-    if (!drt_dielectric_half(wo, wi, l->eta, &wm, &etap))
-        return drt_rgb_all(0);
-    bool reflect = co * ci > 0;
-    float F = drt_fresnel_dielectric(drt_dot(wo, wm), l->eta);
-    float D = drt_ggx_d(wm, l->ax, l->ay), G = drt_ggx_g(wo, wi, l->ax, l->ay);
-    if (reflect)
-        return drt_rgb_scale(l->color, drt_ggx_ratio(D * G * F, fabsf(4 * ci * co)));
-    float denom = drt_sqr(drt_dot(wi, wm) + drt_dot(wo, wm) / etap) * ci * co;
-    float ft = drt_ggx_ratio(D * (1 - F) * G * fabsf(drt_dot(wi, wm) * drt_dot(wo, wm)), fabsf(denom));
+    float etap, f = drt_rough_dielectric_f(wo, wi, l->eta, l->ax, l->ay, &etap);
+    if (wo.z * wi.z > 0)
+        return drt_rgb_scale(l->color, f);
     /* Radiance is compressed by eta^2 entering a denser medium. */
-    return drt_rgb_scale(l->color_t, ft / (etap * etap));
+    return drt_rgb_scale(l->color_t, f > 0 ? f / (etap * etap) : 0);
 }
 
 /* What the coat reflects back down meets a smooth conductor again, all of

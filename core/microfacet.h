@@ -171,6 +171,24 @@ static inline drt_rgb drt_fresnel_complex(float cos_i, drt_rgb eta, drt_rgb k)
 /* Under a smooth coat of IOR eta (inside / outside): the direction inside
  * the layer, mirrored to point away from the base like w, whose refraction
  * out of the coat is w.  Its tangential part is w's over eta. */
+/* pbrt-v4's rough dielectric BSDF value for wo, wi: D G F / |4 cos_i cos_o|
+ * for a reflection, and for a transmission the Walter et al. form without
+ * the radiance's 1 / etap^2 (the caller applies it when it transports
+ * radiance); 0 where there is no half vector.  *etap is the pair's
+ * relative IOR (1 for a reflection). */
+static inline float drt_rough_dielectric_f(drt_vec3 wo, drt_vec3 wi, float eta, float ax, float ay, float *etap)
+{
+    drt_vec3 wm;
+    if (!drt_dielectric_half(wo, wi, eta, &wm, etap))
+        return 0;
+    float F = drt_fresnel_dielectric(drt_dot(wo, wm), eta);
+    float D = drt_ggx_d(wm, ax, ay), G = drt_ggx_g(wo, wi, ax, ay);
+    if (wo.z * wi.z > 0)
+        return drt_ggx_ratio(D * G * F, fabsf(4 * wi.z * wo.z));
+    float denom = drt_sqr(drt_dot(wi, wm) + drt_dot(wo, wm) / *etap) * wi.z * wo.z;
+    return drt_ggx_ratio(D * (1 - F) * G * fabsf(drt_dot(wi, wm) * drt_dot(wo, wm)), fabsf(denom));
+}
+
 static inline float drt_coat_cos_inside(float cos_o, float eta)
 {
     return drt_safe_sqrt(1 - (1 - cos_o * cos_o) / (eta * eta));

@@ -130,24 +130,6 @@ static void draw(const struct ctx *c, struct drt_sample_key key, int e, int dept
     drt_sampler_draw(c->sampler, c->sampler_state, key, dim, fx->ndims, u);
 }
 
-/* Veach's power heuristic a^2 / (a^2 + b^2), written as a ratio of the
- * smaller pdf to the larger so that no square overflows (pdfs of 1e20 and
- * more come from huge or grazing emitters). */
-static inline float power_heuristic(float a, float b)
-{
-    if (!(a > 0))
-        return 0;
-    if (!(b > 0))
-        return 1;
-    if (isinf(a))
-        return isinf(b) ? 0.5f : 1;
-    if (a >= b) {
-        float r = b / a;
-        return 1 / (1 + r * r);
-    }
-    float r = a / b;
-    return r * r / (1 + r * r);
-}
 
 /* The scatter effect sampling lobe l, or -1 when the lobe is collapsed. */
 static int scatter_effect(const struct ctx *c, const struct drt_lobe *l)
@@ -199,7 +181,7 @@ static drt_rgb escaped(const struct ctx *c, const struct drt_ray *ray, const str
                 const struct drt_effect *fx = drt_effects[c->light_fx];
                 float pl = fx->light_pdf(c->state[c->light_fx], l, org->p, drt_normalize(ray->d), drt_v3(0, 0, 0),
                                          drt_v3(0, 0, 0));
-                L = drt_rgb_add(L, drt_rgb_scale(drt_light_env(l, ray->d), power_heuristic(org->pdf, pl)));
+                L = drt_rgb_add(L, drt_rgb_scale(drt_light_env(l, ray->d), drt_power_heuristic(org->pdf, pl)));
             } else if (!org->from_diffuse) {
                 L = drt_rgb_add(L, drt_light_env(l, ray->d));
             }
@@ -224,7 +206,7 @@ static drt_rgb escaped(const struct ctx *c, const struct drt_ray *ray, const str
  * distance) and the collapsed light's approximation otherwise. */
 static bool light_moved(const struct ctx *c, const struct drt_light *l, float time, struct drt_xform *D)
 {
-    if (!c->motion || !l->motion)
+    if (!c->motion || !l->moving)
         return false;
     /* A path keeps its time, so its light samples and pdfs ask again and
      * again: a small per-thread memo of (light, time) -> D (pure, so it
@@ -357,7 +339,7 @@ static drt_rgb direct(const struct ctx *c, struct tls *t, const struct drt_surfa
             if (e >= 0) {
                 float pb = drt_effects[e]->scatter_pdf(c->state[e], &b->lobe[i], wo_l, wi_l) *
                            (float)branches_of(c, e, depth);
-                w = power_heuristic(ls.pdf, pb);
+                w = drt_power_heuristic(ls.pdf, pb);
             }
             f = drt_rgb_add(f, drt_rgb_scale(fl, w));
         }
@@ -409,7 +391,7 @@ static drt_rgb shade(const struct ctx *c, struct tls *t, const struct drt_ray *r
                 L = Le;
             } else if (org->sampled && c->light_fx >= 0) {
                 float pl = light_pdf_at(c, l, org->p, drt_neg(wo), s.p, s.ng, ray->time);
-                L = drt_rgb_scale(Le, power_heuristic(org->pdf, pl));
+                L = drt_rgb_scale(Le, drt_power_heuristic(org->pdf, pl));
             }
         }
     }

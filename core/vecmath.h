@@ -55,6 +55,24 @@ static inline drt_rgb drt_rgb_clamp01(drt_rgb a)
 {
     return (drt_rgb){drt_clampf(a.r, 0, 1), drt_clampf(a.g, 0, 1), drt_clampf(a.b, 0, 1)};
 }
+/* Veach's power heuristic a^2 / (a^2 + b^2) for pdfs a, b, written as a
+ * ratio of the smaller to the larger so that no square overflows (pdfs of
+ * 1e20 and more come from huge or grazing emitters). */
+static inline float drt_power_heuristic(float a, float b)
+{
+    if (!(a > 0))
+        return 0;
+    if (!(b > 0))
+        return 1;
+    if (isinf(a))
+        return isinf(b) ? 0.5f : 1;
+    if (a >= b) {
+        float r = b / a;
+        return 1 / (1 + r * r);
+    }
+    float r = a / b;
+    return r * r / (1 + r * r);
+}
 static inline bool drt_rgb_is_black(drt_rgb a) { return a.r == 0 && a.g == 0 && a.b == 0; }
 static inline float drt_rgb_max(drt_rgb a) { return fmaxf(a.r, fmaxf(a.g, a.b)); }
 static inline float drt_rgb_avg(drt_rgb a) { return (a.r + a.g + a.b) * (1.0f / 3.0f); }
